@@ -1,0 +1,31 @@
+# make test: create .venv, install the project with its test extras, run ruff and pytest.
+# make train: the current end-to-end run (see README).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: test train lint bench clean
+
+$(STAMP): pyproject.toml Makefile
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	# A CPU build of torch first: on these machines this wheel is local. Never a CUDA build.
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m ruff check pipeline modules transforms recipes tests
+	$(PY) -m pytest -q
+
+train: $(STAMP)
+	$(PY) -m pipeline.rollout --policy ref-only --seconds 10 --out runs/ref-only
+
+lint: $(STAMP)
+	$(PY) -m ruff check pipeline modules transforms recipes tests
+
+bench: $(STAMP)
+	$(PY) -m pipeline.bench env --json runs/bench-env.json
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

@@ -1,0 +1,1 @@
+"""Network roles (context encoder, actor, twin critics, recognizer): see issue 3."""

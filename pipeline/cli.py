@@ -1,0 +1,55 @@
+"""Shared command-line plumbing: robot flags and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from pipeline.faults import FaultError
+from pipeline.robots import ROBOTS, RobotError, RobotSpec, make_robot
+
+EXIT_BAD_INPUT = 2
+
+
+class CliError(ValueError):
+    """Bad input; the message names the problem and the valid choices."""
+
+
+BAD_INPUT = (CliError, FaultError, RobotError)
+
+
+def fail(err: Exception) -> int:
+    print(f"error: {err}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, but its own errors are one line and exit 2 like ours."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        print(f"error: {message}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def finite_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} {text!r} is not a number") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name} {text!r} is not a finite number")
+        return value
+
+    return parse
+
+
+def add_robot_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", default="a1", choices=list(ROBOTS),
+                        help="robot spec (lite3 needs --urdf or LITE3_URDF)")
+    parser.add_argument("--urdf", default=None, help="URDF path (required for lite3)")
+
+
+def robot_from_args(args) -> RobotSpec:
+    return make_robot(args.robot, args.urdf)

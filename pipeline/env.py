@@ -1,0 +1,153 @@
+"""The TorchRL environment: a native ``EnvBase`` over ``num_envs`` simulated robots.
+
+Its batch is ``[num_envs]``: one process steps several PyBullet worlds, which
+amortises TorchRL's per-step cost (see README, "Benchmarks"); ``ParallelEnv`` can
+still spread such envs over processes. Its action is the absolute joint command
+q* (paper convention); the transforms of ``transforms/`` turn it into a bounded
+residual over the RAG (``RAGResidual``), lock joints at reset
+(``FaultInjection``) and add the actor's noisy copy of the state
+(``ObservationNoise``). A fault reaches the simulator through the reset
+tensordict (``keys.FAULT_MASK`` / ``keys.FAULT_ANGLE``, shape ``[num_envs, 12]``);
+without one an env keeps its previous fault (none at first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from pipeline import keys
+from pipeline.faults import Fault
+from pipeline.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
+from pipeline.sim import QuadrupedSim, SimConfig
+
+# Float entries the env emits every step, with their sizes; the first ones are the
+# 37-dim state, so ``observation`` is a view of the same buffer.
+_FLOAT_ENTRIES = keys.STATE_LAYOUT + (
+    (keys.BASE_POS, 3),
+    (keys.Q_CMD, NUM_JOINTS),
+    (keys.REWARD_TERMS, 6),
+    (keys.REWARD, 1),
+)
+_FLAGS = (keys.UNSTABLE, "terminated", "truncated", "done")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What a run asks of the simulated world."""
+
+    sim: SimConfig = field(default_factory=SimConfig)
+    episode_seconds: float = 10.0
+    speed: float = 0.5
+    """Target speed v_d (m/s)."""
+    heading: float = 0.0
+    """Target direction rho relative to the start heading (rad), eqs. (14)-(15)."""
+
+    @property
+    def max_steps(self) -> int:
+        return int(round(self.episode_seconds / self.sim.control_dt))
+
+    @property
+    def target_vel(self) -> np.ndarray:
+        return self.speed * np.array([np.cos(self.heading), np.sin(self.heading)])
+
+
+def fault_from_tensors(mask: torch.Tensor, angle: torch.Tensor) -> Fault:
+    m = mask.reshape(-1).bool().tolist()
+    a = angle.reshape(-1).tolist()
+    joints = tuple(j for j, s in zip(JOINT_NAMES, m) if s)
+    return Fault(joints, tuple(float(v) for v, s in zip(a, m) if s))
+
+
+def reset_mask(tensordict: TensorDictBase | None, n: int) -> np.ndarray:
+    """Which of ``n`` envs a reset call targets (all when no ``_reset`` entry is given)."""
+    if tensordict is None or "_reset" not in tensordict.keys():
+        return np.ones(n, dtype=bool)
+    return tensordict.get("_reset").reshape(n).numpy().astype(bool)
+
+
+class QuadrupedEnv(EnvBase):
+    """``num_envs`` quadrupeds, each in its own PyBullet world; batch size ``[num_envs]``."""
+
+    def __init__(self, robot: RobotSpec, config: EnvConfig = EnvConfig(), *, num_envs: int = 1,
+                 seed: int = 0):
+        super().__init__(device="cpu", batch_size=torch.Size([num_envs]))
+        self.robot, self.config, self.num_envs = robot, config, num_envs
+        self.sims = [QuadrupedSim(robot, config.sim, seed=seed + i) for i in range(num_envs)]
+        self.faults = [Fault()] * num_envs
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._last: list[dict] = [{} for _ in range(num_envs)]
+        self._make_specs()
+
+    def _make_specs(self) -> None:
+        n = (self.num_envs,)
+        obs = {k: Unbounded(shape=n + (d,), dtype=torch.float32)
+               for k, d in _FLOAT_ENTRIES if k != keys.REWARD}
+        obs[keys.OBSERVATION] = Unbounded(shape=n + (keys.STATE_DIM,), dtype=torch.float32)
+        obs[keys.UNSTABLE] = Categorical(2, shape=n + (1,), dtype=torch.bool)
+        self.observation_spec = Composite(obs, shape=n)
+        self.action_spec = Bounded(
+            low=torch.as_tensor(self.robot.joint_lower, dtype=torch.float32).expand(n + (12,)),
+            high=torch.as_tensor(self.robot.joint_upper, dtype=torch.float32).expand(n + (12,)),
+            shape=n + (NUM_JOINTS,), dtype=torch.float32)
+        self.reward_spec = Unbounded(shape=n + (1,), dtype=torch.float32)
+        flag = Categorical(2, shape=n + (1,), dtype=torch.bool)
+        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(),
+                                   shape=n)
+
+    def _pack(self) -> TensorDict:
+        # One float32 buffer and one bool buffer, viewed per key: far cheaper than a
+        # tensor per entry and robot.
+        states = self._last
+        flat = torch.from_numpy(np.stack([
+            np.concatenate([np.asarray(s[k], dtype=np.float32).reshape(-1) for k, _ in _FLOAT_ENTRIES])
+            for s in states]))
+        flags = torch.from_numpy(np.array([[s[k] for k in _FLAGS] for s in states], dtype=bool))
+        out, i = {}, 0
+        for k, d in _FLOAT_ENTRIES:
+            out[k] = flat[:, i:i + d]
+            i += d
+        out[keys.OBSERVATION] = flat[:, : keys.STATE_DIM]
+        for j, k in enumerate(_FLAGS):
+            out[k] = flags[:, j:j + 1]
+        return TensorDict(out, batch_size=self.batch_size)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = reset_mask(tensordict, self.num_envs)
+        has_fault = tensordict is not None and keys.FAULT_MASK in tensordict.keys()
+        for i in np.flatnonzero(mask):
+            if has_fault:
+                self.faults[i] = fault_from_tensors(tensordict[keys.FAULT_MASK][i],
+                                                    tensordict[keys.FAULT_ANGLE][i])
+            state = self.sims[i].reset(self.faults[i], target_vel=self.config.target_vel)
+            state.update({keys.UNSTABLE: False, "terminated": False, "truncated": False, "done": False})
+            self._last[i] = state
+            self._steps[i] = 0
+        out = self._pack()
+        out.exclude(keys.REWARD, inplace=True)
+        return out
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        actions = tensordict[keys.ACTION].numpy()
+        self._steps += 1
+        for i, sim in enumerate(self.sims):
+            state = sim.step(actions[i])
+            terminated = bool(state["fell"])
+            truncated = bool(self._steps[i] >= self.config.max_steps)
+            state.update(terminated=terminated, truncated=truncated, done=terminated or truncated)
+            self._last[i] = state
+        return self._pack()
+
+    def _set_seed(self, seed: int | None) -> None:
+        for i, sim in enumerate(self.sims):
+            sim.rng = np.random.default_rng(None if seed is None else seed + i)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        for sim in self.sims:
+            sim.close()
+        super().close(raise_if_closed=raise_if_closed)

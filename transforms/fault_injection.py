@@ -1,0 +1,101 @@
+"""FaultInjection: at each reset, choose the stuck joints and their angles."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Composite, Unbounded
+from torchrl.envs import Transform
+
+from pipeline import keys
+from pipeline.env import reset_mask
+from pipeline.faults import (
+    MAX_STUCK,
+    NUM_LEVELS,
+    Fault,
+    FaultError,
+    check_joint,
+    sample_angle,
+)
+
+TASK_ID = "task_id"
+"""Index of the sampled task in the transform's task list (-1 for a fixed fault)."""
+
+
+class FaultInjection(Transform):
+    """Locks joints at reset: a fixed ``fault``, or a task sampled from ``tasks``.
+
+    A task is a joint name or a tuple of 1..6 joint names; each stuck angle is drawn
+    from the curriculum ``level`` of Table IV (settable while training runs). The
+    choice travels to the simulator in the reset tensordict and is reported in
+    every output as ``fault_mask`` / ``fault_angle`` (by the env) and ``task_id``.
+    """
+
+    def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (), fault: Fault | None = None,
+                 level: int = 0, seed: int | None = None):
+        super().__init__(in_keys=[], out_keys=[TASK_ID])
+        if fault is None and not tasks:
+            raise FaultError("FaultInjection needs a task set or a fixed fault")
+        self.tasks = [tuple([t]) if isinstance(t, str) else tuple(t) for t in tasks]
+        for task in self.tasks:
+            if not 1 <= len(task) <= MAX_STUCK:
+                raise FaultError(f"task {task} must lock 1..{MAX_STUCK} joints")
+            for joint in task:
+                check_joint(joint)
+        self.fixed = fault
+        self.set_level(level)
+        self.rng = np.random.default_rng(seed)
+        self.faults: list[Fault] = []
+        self.task_index = np.zeros(0, dtype=np.int64)
+
+    def set_level(self, level: int) -> None:
+        if not 0 <= level < NUM_LEVELS:
+            raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
+        self.level = int(level)
+
+    def set_fault(self, fault: Fault | None) -> None:
+        """Fix the fault for the next resets (``None`` goes back to sampling tasks)."""
+        self.fixed = fault
+
+    def sample(self) -> tuple[Fault, int]:
+        """One fault and its task index (-1 for a fixed fault)."""
+        if self.fixed is not None:
+            return self.fixed, -1
+        index = int(self.rng.integers(len(self.tasks)))
+        task = self.tasks[index]
+        return Fault(task, tuple(sample_angle(j, self.level, self.rng) for j in task)), index
+
+    def _reset_env_preprocess(self, tensordict: TensorDictBase | None) -> TensorDictBase:
+        batch = self.parent.batch_size
+        n = batch.numel()
+        if len(self.faults) != n:
+            self.faults = [Fault()] * n
+            self.task_index = np.full(n, -1, dtype=np.int64)
+        if tensordict is None:
+            tensordict = TensorDict({}, batch_size=batch)
+        for i in np.flatnonzero(reset_mask(tensordict, n)):
+            self.faults[i], self.task_index[i] = self.sample()
+        mask = np.stack([f.mask for f in self.faults])
+        angle = np.stack([f.angle_vector for f in self.faults]).astype(np.float32)
+        tensordict.set(keys.FAULT_MASK, torch.from_numpy(mask).reshape(*batch, -1))
+        tensordict.set(keys.FAULT_ANGLE, torch.from_numpy(angle).reshape(*batch, -1))
+        return tensordict
+
+    def _task_tensor(self) -> torch.Tensor:
+        return torch.from_numpy(self.task_index.copy()).reshape(*self.parent.batch_size, 1)
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        tensordict_reset.set(TASK_ID, self._task_tensor())
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set(TASK_ID, self._task_tensor())
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        observation_spec[TASK_ID] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.int64,
+                                              device=observation_spec.device)
+        return observation_spec
