@@ -1,0 +1,167 @@
+"""Run one episode and write ``rollout.npz``, ``metrics.json`` and ``rollout.png``.
+
+    python -m pipeline.rollout --policy ref-only [--robot a1|lite3] [--urdf PATH]
+        [--stuck FL_knee=1.8 ...] [--seconds 10] [--speed V] [--heading RHO]
+        [--terrain flat|rough] [--seed N] --out DIR
+
+Every angle is in the paper's convention (standing: ab 0, hip -0.9, knee 1.8).
+Bad input gets one error line and exit code 2 before anything is written; the
+files are written to temporary names and renamed, so none is ever half-written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+import torch
+
+from pipeline import keys
+from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, finite_float
+from pipeline.env import EnvConfig
+from pipeline.faults import Fault, parse_stuck
+from pipeline.make_env import make_env
+from pipeline.plots import plot_rollout
+from pipeline.rewards import episode_metrics
+from pipeline.robots import LEGS, RobotSpec, make_robot
+from pipeline.sim import TERRAINS, SimConfig
+
+POLICIES = ("ref-only",)
+MAX_SPEED = 1.5
+
+
+def parse_args(argv: list[str] | None):
+    parser = ArgumentParser(prog="python -m pipeline.rollout", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policy", required=True, help=f"one of: {', '.join(POLICIES)}")
+    add_robot_args(parser)
+    parser.add_argument("--stuck", nargs="*", default=[], metavar="JOINT=ANGLE",
+                        help="stuck joints, e.g. FL_knee=1.8 (rad, paper convention)")
+    parser.add_argument("--seconds", type=finite_float("seconds"), default=10.0)
+    parser.add_argument("--speed", type=finite_float("speed"), default=0.5, help="target speed (m/s)")
+    parser.add_argument("--heading", type=finite_float("heading"), default=0.0,
+                        help="target direction rho (rad) relative to the start heading")
+    parser.add_argument("--terrain", default="flat", choices=TERRAINS)
+    parser.add_argument("--ref-leg", default="FL", choices=LEGS, help="the RAG's reference leg")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, help="output directory")
+    return parser.parse_args(argv)
+
+
+def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
+    if args.policy not in POLICIES:
+        raise CliError(f"unknown policy {args.policy!r}; valid choices: {', '.join(POLICIES)}")
+    robot = make_robot(args.robot, args.urdf)
+    fault = parse_stuck(args.stuck, robot)
+    if not 0.0 <= args.speed <= MAX_SPEED:
+        raise CliError(f"speed {args.speed} m/s is out of range; valid: 0 to {MAX_SPEED} m/s")
+    if not 0.0 < args.seconds <= 600.0:
+        raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise CliError(f"--out {args.out} exists and is not a directory")
+    config = EnvConfig(sim=SimConfig(terrain=args.terrain), episode_seconds=args.seconds,
+                       speed=args.speed, heading=args.heading)
+    return robot, fault, config
+
+
+def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
+                seed: int = 0, policy=None) -> tuple[dict[str, np.ndarray], dict]:
+    """One episode with ``policy`` (a TensorDict callable; None: zero residual, i.e. Ref-Only)."""
+    torch.manual_seed(seed)
+    env = make_env(robot, config, fault=fault, ref_leg=ref_leg, seed=seed)
+    env.set_seed(seed)
+    zero = torch.zeros(1, 12)
+    policy = policy or (lambda td: td.set(keys.ACTION, zero))
+    td = env.rollout(config.max_steps, policy, break_when_any_done=True)[0]
+    env.close()
+    nxt = td["next"]
+    steps = td.batch_size[0]
+    dt = config.sim.control_dt
+    data = {
+        "t": dt * np.arange(1, steps + 1),
+        "base_pos": nxt[keys.BASE_POS].numpy(),
+        "base_rpy": nxt[keys.BASE_RPY].numpy(),
+        "base_lin_vel": nxt[keys.BASE_LIN_VEL].numpy(),
+        "base_ang_vel": nxt[keys.BASE_ANG_VEL].numpy(),
+        "q": nxt[keys.JOINT_POS].numpy(),
+        "dq": nxt[keys.JOINT_VEL].numpy(),
+        "q_cmd": nxt[keys.Q_CMD].numpy(),
+        "q_ref": td[keys.Q_REF].numpy(),
+        "foot_contact": nxt[keys.FOOT_CONTACT].numpy(),
+        "reward_terms": nxt[keys.REWARD_TERMS].numpy(),
+        "reward": nxt[keys.REWARD].numpy()[:, 0],
+        "target_vel": np.tile(config.target_vel.astype(np.float32), (steps, 1)),
+        "done": nxt["done"].numpy()[:, 0],
+    }
+    start = td[keys.BASE_POS][0].numpy()
+    metrics = episode_metrics(data["reward_terms"], config.max_steps)
+    stuck_err = (np.abs(data["q"][:, fault.mask] - fault.angle_vector[fault.mask]).max()
+                 if fault.joints else 0.0)
+    metrics.update({
+        "return": float(data["reward"].sum()),
+        "steps": int(steps),
+        "nominal_steps": config.max_steps,
+        "fell": bool(nxt["terminated"][-1].item()),
+        "sim_unstable": bool(nxt[keys.UNSTABLE].any().item()),
+        "distance": [float(v) for v in data["base_pos"][-1, :2] - start[:2]],
+        "max_abs_roll": float(np.abs(data["base_rpy"][:, 0]).max()),
+        "max_abs_pitch": float(np.abs(data["base_rpy"][:, 1]).max()),
+        "contact_correlation": contact_correlation(data["foot_contact"]),
+        "stuck_max_error": float(stuck_err),
+        "reference_leg": ref_leg,
+    })
+    return data, metrics
+
+
+def contact_correlation(contact: np.ndarray) -> dict[str, float]:
+    """Pearson correlation of foot contacts: trot pairs near +1, the others near -1."""
+    def corr(a: int, b: int) -> float:
+        x, y = contact[:, a], contact[:, b]
+        if x.std() == 0 or y.std() == 0:
+            return 0.0
+        return float(np.corrcoef(x, y)[0, 1])
+
+    return {"FL_HR": corr(0, 3), "FR_HL": corr(1, 2), "FL_FR": corr(0, 1)}
+
+
+def write_outputs(out: str, data: dict, metrics: dict, title: str) -> None:
+    os.makedirs(out, exist_ok=True)
+    targets = {"rollout.npz": None, "metrics.json": None, "rollout.png": None}
+    for name in targets:
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=os.path.splitext(name)[1])
+        os.close(fd)
+        targets[name] = tmp
+    np.savez_compressed(targets["rollout.npz"], **data)
+    with open(targets["metrics.json"], "w") as f:
+        json.dump(metrics, f, indent=2)
+    plot_rollout(data, title, targets["rollout.png"])
+    for name, tmp in targets.items():
+        os.replace(tmp, os.path.join(out, name))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        robot, fault, config = validate(args)
+    except BAD_INPUT as err:
+        return fail(err)
+    torch.set_num_threads(1)
+    data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed)
+    metrics.update({"policy": args.policy, "robot": robot.name, "stuck": fault.as_dict(),
+                    "speed": config.speed, "heading": config.heading, "terrain": config.sim.terrain,
+                    "seed": args.seed, "sim": dataclasses.asdict(config.sim)})
+    stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
+    title = f"{args.policy} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
+    write_outputs(args.out, data, metrics, title)
+    dx, dy = metrics["distance"]
+    print(f"{args.policy} {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
+          f"return {metrics['return']:.1f} steps {metrics['steps']}/{config.max_steps} "
+          f"fell {metrics['fell']} distance ({dx:.2f}, {dy:.2f}) m -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
