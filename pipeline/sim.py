@@ -56,6 +56,16 @@ class QuadrupedSim:
             raise ValueError(f"unknown terrain {config.terrain!r}; valid choices: {', '.join(TERRAINS)}")
         self.robot, self.config, self.reward_params = robot, config, reward_params
         self.rng = np.random.default_rng(seed)
+        self._build()
+        self.fault = Fault()
+        self.free = np.ones(NUM_JOINTS, dtype=bool)
+        self.target_vel = np.zeros(2)
+        self.target_yaw = 0.0
+
+    # -- set-up -------------------------------------------------------------------------
+    def _build(self) -> None:
+        """A fresh PyBullet world with the ground and the robot."""
+        config = self.config
         self.p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         cid = self.p._client
         self._get_joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
@@ -65,18 +75,14 @@ class QuadrupedSim:
         self.p.setTimeStep(1.0 / config.sim_hz)
         self.p.setGravity(0, 0, -9.81)
         self.ground = self._make_ground()
-        self.body = self.p.loadURDF(robot.urdf, [0, 0, robot.base_height],
+        self.body = self.p.loadURDF(self.robot.urdf, [0, 0, self.robot.base_height],
                                     flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         self._index_links()
         for link in self.feet:
             self.p.changeDynamics(self.body, link, lateralFriction=config.friction)
         self.p.changeDynamics(self.ground, -1, lateralFriction=config.friction)
-        self.fault = Fault()
-        self.free = np.ones(NUM_JOINTS, dtype=bool)
-        self.target_vel = np.zeros(2)
-        self.target_yaw = 0.0
+        self.broken = False
 
-    # -- set-up -------------------------------------------------------------------------
     def _make_ground(self) -> int:
         if self.config.terrain == "flat":
             return self.p.loadURDF("plane.urdf")
@@ -113,6 +119,9 @@ class QuadrupedSim:
     # -- episode --------------------------------------------------------------------------
     def reset(self, fault: Fault = Fault(), *, target_vel=(0.5, 0.0), target_yaw: float = 0.0):
         """Place the robot standing, lock ``fault``'s joints, settle; return the first state."""
+        if self.broken:  # a blown-up world may keep NaNs through resets: start a new one
+            self.close()
+            self._build()
         p, robot = self.p, self.robot
         self.fault = fault
         self.target_vel = np.asarray(target_vel, dtype=np.float64)
@@ -173,6 +182,10 @@ class QuadrupedSim:
             target_yaw=self.target_yaw, feet_vel_xy=out["_feet_vel_xy"], energy=energy,
             body_contacts=out["_body_contacts"], feet_contact=out[keys.FOOT_CONTACT],
             params=self.reward_params)
+        if out[keys.UNSTABLE] or not np.all(np.isfinite(terms)):
+            self.broken = True
+            out[keys.UNSTABLE] = out["fell"] = True
+            terms = np.zeros(6)
         out[keys.REWARD_TERMS] = terms
         out[keys.REWARD] = total_reward(terms)
         return out
@@ -201,13 +214,10 @@ class QuadrupedSim:
         feet_vel = np.array([f[6][:2] for f in feet])
         lin, ang = np.array(lin), np.array(ang)
         rpy = np.array(p.getEulerFromQuaternion(quat))
-        unstable = not (np.all(np.isfinite(lin)) and np.all(np.isfinite(q))
+        unstable = not (np.all(np.isfinite(lin)) and np.all(np.isfinite(q)) and np.all(np.isfinite(pos))
                         and np.abs(lin).max() < MAX_LIN_VEL and np.abs(dq).max() < MAX_JOINT_VEL)
         fell = trunk_hit or abs(rpy[0]) > self.config.max_tilt or abs(rpy[1]) > self.config.max_tilt
-        if unstable:
-            lin, ang, q, dq, rpy = (np.nan_to_num(x, posinf=0.0, neginf=0.0) for x in (lin, ang, q, dq, rpy))
-            feet_vel = np.nan_to_num(feet_vel, posinf=0.0, neginf=0.0)
-        return {
+        out = {
             keys.BASE_LIN_VEL: rot.T @ lin,
             keys.BASE_RPY: rpy,
             keys.BASE_ANG_VEL: rot.T @ ang,
@@ -215,13 +225,14 @@ class QuadrupedSim:
             keys.JOINT_VEL: dq,
             keys.FOOT_CONTACT: (contact > CONTACT_FORCE).astype(np.float64),
             keys.BASE_POS: np.array(pos),
-            keys.TARGET_VEL: self.target_vel.copy(),
-            keys.UNSTABLE: bool(unstable),
-            "fell": bool(fell or unstable),
             "_world_vel": lin,
             "_feet_vel_xy": feet_vel,
-            "_body_contacts": len(others),
         }
+        if unstable:  # report zeros, never NaN, and let the caller end the episode
+            out = {k: np.zeros_like(v, dtype=np.float64) for k, v in out.items()}
+        out.update({keys.TARGET_VEL: self.target_vel.copy(), keys.UNSTABLE: bool(unstable),
+                    "fell": bool(fell or unstable), "_body_contacts": len(others)})
+        return out
 
     def observation(self, state: dict[str, np.ndarray]) -> np.ndarray:
         """The 37-dim state vector, concatenated in ``keys.STATE_LAYOUT`` order."""

@@ -1,0 +1,60 @@
+"""Bad input: one clear error line naming the problem and the choices, exit 2, nothing written."""
+
+import subprocess
+import sys
+
+import pytest
+
+from pipeline import rollout
+
+CASES = [
+    (["--stuck", "FL_kne=1.8"], "unknown joint 'FL_kne'", "FL_knee"),
+    (["--stuck", "FL_knee=9.0"], "outside a1's limits", "[0.916, 2.697]"),
+    (["--stuck", "FL_knee=abc"], "is not a number", "FL_knee"),
+    (["--stuck", "FL_ab=0", "FL_hip=-0.9", "FL_knee=1.8", "FR_ab=0", "FR_hip=-0.9", "FR_knee=1.8",
+      "HL_ab=0"], "7 stuck joints", "at most 6"),
+    (["--robot", "lite3", "--urdf", "/nonexistent/Lite3.urdf"], "URDF not found", "--urdf"),
+    (["--robot", "b2"], "invalid choice: 'b2'", "a1"),
+    (["--heading", "north"], "heading 'north' is not a number", "heading"),
+    (["--speed", "fast"], "speed 'fast' is not a number", "speed"),
+    (["--speed", "nan"], "not a finite number", "speed"),
+    (["--speed", "9"], "out of range", "1.5"),
+    (["--terrain", "ice"], "invalid choice: 'ice'", "flat"),
+]
+
+
+@pytest.mark.parametrize("extra,problem,choices", CASES)
+def test_bad_input_in_process(extra, problem, choices, tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("LITE3_URDF", raising=False)
+    out = tmp_path / "never"
+    try:
+        code = rollout.main(["--policy", "ref-only", *extra, "--out", str(out)])
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1, err
+    assert problem in err and choices in err, err
+    assert not out.exists()
+
+
+def test_missing_lite3_urdf_names_the_flag_and_variable(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("LITE3_URDF", raising=False)
+    code = rollout.main(["--policy", "ref-only", "--robot", "lite3", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--urdf" in err and "LITE3_URDF" in err
+
+
+@pytest.mark.parametrize("extra,problem", [
+    (["--stuck", "XX_knee=1.0"], "unknown joint"),
+    (["--policy", "magic"], "unknown policy 'magic'; valid choices: ref-only"),
+])
+def test_bad_input_by_subprocess_has_no_traceback(extra, problem, tmp_path):
+    out = tmp_path / "never"
+    argv = [sys.executable, "-m", "pipeline.rollout", "--policy", "ref-only", *extra, "--out", str(out)]
+    proc = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and problem in lines[0], proc.stderr
+    assert not out.exists()

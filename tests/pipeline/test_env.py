@@ -1,0 +1,100 @@
+"""The TorchRL env and the gymnasium env over the same simulator."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.utils.env_checker import check_env
+from torchrl.envs import check_env_specs
+
+import pipeline  # noqa: F401  (registers the gymnasium id)
+from pipeline import bench, keys
+from pipeline.env import EnvConfig, QuadrupedEnv
+from pipeline.faults import Fault
+from pipeline.gym_env import ENV_ID
+from pipeline.make_env import make_env
+from pipeline.robots import make_robot
+from pipeline.sim import SimConfig
+
+SHORT = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=0.2)
+
+
+def zero_policy(td):
+    return td.set(keys.ACTION, torch.zeros(*td.batch_size, 12))
+
+
+def test_base_env_specs_and_named_state():
+    env = QuadrupedEnv(make_robot("a1"), SHORT)
+    check_env_specs(env)
+    td = env.reset()
+    parts = [td[k] for k, _ in keys.STATE_LAYOUT]
+    assert td[keys.OBSERVATION].shape[-1] == keys.STATE_DIM == 37
+    assert torch.equal(torch.cat(parts, -1), td[keys.OBSERVATION])
+
+
+def test_episode_truncates_at_configured_length():
+    env = make_env(make_robot("a1"), SHORT)
+    td = env.rollout(100, zero_policy)
+    assert td.shape[-1] == SHORT.max_steps == 10
+    assert td["next", "truncated"][0, -1].item() and not td["next", "terminated"][0, -1].item()
+
+
+def test_blown_up_simulation_ends_the_episode_with_a_flag():
+    env = make_env(make_robot("a1"), SHORT)
+    td = env.reset()
+    sim = env.base_env.sims[0]
+    sim.p.resetBaseVelocity(sim.body, [float("nan"), 0, 0], [0, 0, 0])
+    td = env.step(zero_policy(td))
+    nxt = td["next"]
+    assert nxt[keys.UNSTABLE].all() and nxt["terminated"].all() and nxt["done"].all()
+    assert torch.isfinite(nxt[keys.OBSERVATION]).all() and torch.isfinite(nxt[keys.REWARD]).all()
+    # The next episode starts from a fresh world, standing.
+    td = env.reset()
+    assert not td[keys.UNSTABLE].any() and 0.15 < td[keys.BASE_POS][0, 2].item() < 0.4
+    td = env.rollout(5, zero_policy)
+    assert not td["next", keys.UNSTABLE].any()
+
+
+def test_batched_env_resets_only_the_done_robot():
+    env = make_env(make_robot("a1"), SHORT, tasks=["FL_knee", "HR_hip"], level=3, num_envs=2, seed=1)
+    td = env.reset()
+    faults_before = list(env.transform[0].faults)
+    td = env.rollout(3, zero_policy, auto_reset=False, tensordict=td)[..., -1]["next"]
+    reset = torch.tensor([[True], [False]])
+    out = env.reset(td.set("_reset", reset))
+    faults_after = env.transform[0].faults
+    assert faults_after[1] == faults_before[1]
+    assert env.base_env._steps.tolist() == [0, 3]
+    assert out[keys.BASE_POS].shape == (2, 3)
+
+
+def test_gymnasium_env_checks_and_holds_a_stuck_joint():
+    env = gym.make(ENV_ID, stuck={"FL_knee": 2.0}, episode_seconds=0.5)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=0)
+    assert info["stuck"] == {"FL_knee": 2.0}
+    assert set(obs) == {k for k, _ in keys.STATE_LAYOUT} | {keys.Q_REF}
+    for _ in range(20):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.high)
+        assert abs(obs[keys.JOINT_POS][2] - 2.0) < 0.01
+        assert info[keys.REWARD_TERMS].shape == (6,)
+    env.close()
+
+
+def test_fixed_healthy_fault_matches_bare_sim_reset():
+    env = make_env(make_robot("a1"), SHORT, fault=Fault())
+    td = env.reset()
+    assert not td[keys.Q_CMD].isnan().any()
+    assert td["task_id"].item() == -1
+
+
+def test_env_benchmark_runs_and_writes_json(tmp_path):
+    out = tmp_path / "bench.json"
+    assert bench.main(["env", "--steps", "5", "--rounds", "1", "--num-envs", "1", "2",
+                       "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert [row["num_envs"] for row in result["rows"]] == [1, 2]
+    assert all(row["bare_steps_per_s"] > 0 and row["torchrl_steps_per_s"] > 0 for row in result["rows"])
+    assert np.isclose(result["rows"][0]["ratio"],
+                      result["rows"][0]["torchrl_steps_per_s"] / result["rows"][0]["bare_steps_per_s"])

@@ -1,0 +1,132 @@
+"""Stuck-motor faults: parsing and validation, the curriculum of Table IV, the Fig. 3 cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.faults import (
+    MAX_STUCK,
+    Fault,
+    FaultError,
+    case_fault,
+    curriculum_range,
+    level_for_progress,
+    parse_stuck,
+    sample_angle,
+    uninjured_reference_leg,
+)
+from pipeline.robots import JOINT_NAMES, make_robot
+
+# -- parse_stuck --------------------------------------------------------------------------------
+
+
+def test_parse_single_joint():
+    fault = parse_stuck(["FL_knee=1.8"])
+    i = JOINT_NAMES.index("FL_knee")
+    assert np.flatnonzero(fault.mask).tolist() == [i]
+    assert fault.angle_vector[i] == 1.8
+    assert fault.as_dict() == {"FL_knee": 1.8}
+
+
+def test_parse_several_joints():
+    fault = parse_stuck(["HR_hip=-1.0", "FL_ab=0.1"])
+    assert set(np.flatnonzero(fault.mask)) == {JOINT_NAMES.index("HR_hip"), JOINT_NAMES.index("FL_ab")}
+    assert fault.injured_legs == ("HR", "FL")
+
+
+def test_unknown_joint_names_valid_joints():
+    with pytest.raises(FaultError, match="FL_kne") as err:
+        parse_stuck(["FL_kne=1.8"])
+    for name in JOINT_NAMES:
+        assert name in str(err.value)
+
+
+def test_missing_equals_sign():
+    with pytest.raises(FaultError, match="JOINT=ANGLE"):
+        parse_stuck(["FL_knee"])
+
+
+@pytest.mark.parametrize("value", ["abc", "", "nan", "inf"])
+def test_angle_must_be_a_finite_number(value):
+    with pytest.raises(FaultError, match="number"):
+        parse_stuck([f"FL_knee={value}"])
+
+
+def test_at_most_six_stuck_joints():
+    specs = [f"{name}=0.0" for name in JOINT_NAMES[: MAX_STUCK + 1]]
+    with pytest.raises(FaultError, match="6"):
+        parse_stuck(specs)
+    assert parse_stuck(specs[:MAX_STUCK]).mask.sum() == MAX_STUCK
+
+
+def test_angle_outside_robot_limits():
+    robot = make_robot("a1")
+    with pytest.raises(FaultError, match=r"FL_knee.*a1.*\[0\.916, 2\.697\]"):
+        parse_stuck(["FL_knee=3.5"], robot)
+    # Without a robot only the syntax is checked.
+    assert parse_stuck(["FL_knee=3.5"]).as_dict() == {"FL_knee": 3.5}
+
+
+# -- Table IV curriculum ------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("joint", "level0", "level4"), [
+    ("FL_ab", 0.0, (-0.3, 0.2)),
+    ("HR_hip", -0.9, (-1.4, -0.6)),
+    ("FR_knee", 1.8, (1.7, 2.4)),
+])
+def test_curriculum_matches_table_iv(joint, level0, level4):
+    assert curriculum_range(joint, 0) == (level0, level0)
+    assert curriculum_range(joint, 4) == level4
+
+
+def test_curriculum_level_out_of_range():
+    with pytest.raises(FaultError, match="0..4"):
+        curriculum_range("FL_knee", 5)
+    with pytest.raises(FaultError):
+        curriculum_range("FL_knee", -1)
+
+
+@pytest.mark.parametrize("joint", ["FL_ab", "FL_hip", "FL_knee"])
+@pytest.mark.parametrize("level", range(5))
+def test_sample_angle_stays_in_range(joint, level):
+    rng = np.random.default_rng(0)
+    lo, hi = curriculum_range(joint, level)
+    draws = np.array([sample_angle(joint, level, rng) for _ in range(500)])
+    assert np.all((draws >= lo) & (draws <= hi))
+    if lo < hi:  # a range is actually explored, not a single value
+        assert draws.max() - draws.min() > 0.8 * (hi - lo)
+    else:
+        assert np.all(draws == lo)
+
+
+@pytest.mark.parametrize(("progress", "level"), [
+    (0.0, 0), (0.19, 0), (0.2, 1), (0.5, 2), (0.999, 4), (1.0, 4),
+])
+def test_level_for_progress(progress, level):
+    assert level_for_progress(progress) == level
+
+
+# -- Fig. 3 cases and the reference leg ---------------------------------------------------------
+
+def test_case_angles_per_joint_kind():
+    assert case_fault(("FL_ab", "FL_hip", "FL_knee"), "one").as_dict() == {
+        "FL_ab": 0.0, "FL_hip": -0.9, "FL_knee": 1.8}
+    assert case_fault(("HR_ab", "HR_hip", "HR_knee"), "two").as_dict() == {
+        "HR_ab": 0.1, "HR_hip": -1.2, "HR_knee": 2.1}
+
+
+def test_unknown_case():
+    with pytest.raises(FaultError, match="one, two"):
+        case_fault(("FL_knee",), "three")
+
+
+@pytest.mark.parametrize(("joints", "leg"), [
+    (("FL_knee",), "FR"),
+    (("HR_hip",), "FL"),
+    (("FL_hip", "FR_knee"), "HL"),
+    ((), "FL"),
+])
+def test_uninjured_reference_leg(joints, leg):
+    fault = Fault(joints, tuple(0.0 for _ in joints))
+    assert uninjured_reference_leg(fault) == leg
