@@ -10,7 +10,6 @@ so a burst of load from other processes on this shared machine hurts neither.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time

@@ -28,8 +28,9 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *, fault: Fault 
              num_envs: int = 1, seed: int = 0) -> TransformedEnv:
     """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy."""
     base = QuadrupedEnv(robot, config, num_envs=num_envs, seed=seed)
-    transforms = [FaultInjection(tasks=tasks, fault=fault if fault is not None else (None if tasks else Fault()),
-                                 level=level, seed=seed)]
+    if fault is None and not tasks:
+        fault = Fault()  # healthy robot
+    transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, seed=seed)]
     if noise:
         transforms.append(ObservationNoise(seed=seed))
     transforms.append(RAGResidual(gait=make_gait(robot, config, gait_params, ref_leg),

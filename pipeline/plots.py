@@ -36,7 +36,7 @@ def plot_rollout(data: dict[str, np.ndarray], title: str, path: str) -> None:
     ax.legend()
     ax = axes[2]
     dt = t[1] - t[0] if len(t) > 1 else 0.02
-    for i, leg in enumerate(LEGS):
+    for i in range(len(LEGS)):
         down = data["foot_contact"][:, i] > 0.5
         ax.broken_barh(_runs(t, down, dt), (len(LEGS) - 1 - i - 0.4, 0.8), color=f"C{i}")
     ax.set_yticks(range(len(LEGS)), labels=list(reversed(LEGS)))

@@ -30,8 +30,10 @@ class FaultInjection(Transform):
 
     A task is a joint name or a tuple of 1..6 joint names; each stuck angle is drawn
     from the curriculum ``level`` of Table IV (settable while training runs). The
-    choice travels to the simulator in the reset tensordict and is reported in
-    every output as ``fault_mask`` / ``fault_angle`` (by the env) and ``task_id``.
+    choice travels to the simulator in the reset tensordict (``fault_mask`` /
+    ``fault_angle``, read by the env); every output carries ``task_id``, and the
+    current faults are in ``self.faults`` (one per robot). Per-step outputs stay
+    lean on purpose: each extra key costs TorchRL time on every step.
     """
 
     def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (), fault: Fault | None = None,
@@ -79,7 +81,7 @@ class FaultInjection(Transform):
         for i in np.flatnonzero(reset_mask(tensordict, n)):
             self.faults[i], self.task_index[i] = self.sample()
         mask = np.stack([f.mask for f in self.faults])
-        angle = np.stack([f.angle_vector for f in self.faults]).astype(np.float32)
+        angle = np.stack([f.angle_vector for f in self.faults])  # float64: angles reach the sim exactly
         tensordict.set(keys.FAULT_MASK, torch.from_numpy(mask).reshape(*batch, -1))
         tensordict.set(keys.FAULT_ANGLE, torch.from_numpy(angle).reshape(*batch, -1))
         return tensordict

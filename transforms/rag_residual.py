@@ -10,7 +10,6 @@ from __future__ import annotations
 import copy
 
 import numpy as np
-
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
@@ -44,7 +43,8 @@ class RAGResidual(Transform):
 
     def set_reference_leg(self, leg: str, index: int | None = None) -> None:
         """Switch the reference leg of every robot, or of robot ``index`` only."""
-        self.gait.set_reference_leg(leg)
+        if index is None:  # the template too, so robots added later follow
+            self.gait.set_reference_leg(leg)
         for i, gait in enumerate(self._ensure_gaits()):
             if index is None or i == index:
                 gait.set_reference_leg(leg)

@@ -98,3 +98,20 @@ def test_env_benchmark_runs_and_writes_json(tmp_path):
     assert all(row["bare_steps_per_s"] > 0 and row["torchrl_steps_per_s"] > 0 for row in result["rows"])
     assert np.isclose(result["rows"][0]["ratio"],
                       result["rows"][0]["torchrl_steps_per_s"] / result["rows"][0]["bare_steps_per_s"])
+
+
+def _short_faulty_env():
+    return make_env(make_robot("a1"), SHORT, tasks=["FL_knee"])
+
+
+def test_env_runs_inside_parallel_env():
+    from torchrl.envs import ParallelEnv
+
+    env = ParallelEnv(2, _short_faulty_env)
+    try:
+        check_env_specs(env)
+        td = env.rollout(4, zero_policy, break_when_any_done=False)
+        assert td.batch_size[:2] == (2, 1)
+        assert (td["next", keys.JOINT_POS][..., 2] - 1.8).abs().max() < 0.01  # level 0: standing knee
+    finally:
+        env.close()

@@ -165,7 +165,7 @@ def test_fk_matches_pybullet(robot):
             joints[info[1].decode()] = j
             links[info[12].decode()] = j
         for q in random_poses(5, seed=1):
-            for name, angle in zip(robot.urdf_joint_names, robot.to_urdf(q)):
+            for name, angle in zip(robot.urdf_joint_names, robot.to_urdf(q), strict=True):
                 pybullet.resetJointState(body, joints[name], angle, physicsClientId=client)
             feet = np.array([
                 pybullet.getLinkState(body, links[f], computeForwardKinematics=1,
