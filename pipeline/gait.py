@@ -164,8 +164,17 @@ class ReferenceGait:
         self.reset()
 
     def set_reference_leg(self, leg: str) -> None:
+        """Switch the reference leg without a jump in any leg's phase.
+
+        The new leg's clock becomes the elapsed time, so every leg keeps its phase
+        (the trot pairs share offsets); only later touch-downs differ.
+        """
         if leg not in LEGS:
             raise ValueError(f"unknown reference leg {leg!r}; valid choices: {', '.join(LEGS)}")
+        if hasattr(self, "t") and leg != self.ref_leg:
+            elapsed = elapsed_time(self.t, self.t_touchdown, self.params.stride_time)
+            tau = leg_clocks(elapsed, self.ref_leg, self.params)[LEGS.index(leg)]
+            self.t_touchdown = self.t - tau
         self.ref_leg = leg
         self.ref_index = LEGS.index(leg)
 

@@ -19,6 +19,7 @@ import tempfile
 
 import numpy as np
 import torch
+from torchrl.envs.utils import step_mdp
 
 from pipeline import keys
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, finite_float
@@ -67,16 +68,46 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
     return robot, fault, config
 
 
+class RefOnly:
+    """The RAG alone: a zero residual (the paper's lower bound)."""
+
+    name = "ref-only"
+
+    def reset(self, env) -> None:
+        pass
+
+    def act(self, td):
+        return td.set(keys.ACTION, torch.zeros(*td.batch_size, 12))
+
+    def observe(self, td, env) -> None:
+        pass
+
+    def summary(self) -> dict:
+        return {}
+
+
 def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
-                seed: int = 0, policy=None) -> tuple[dict[str, np.ndarray], dict]:
-    """One episode with ``policy`` (a TensorDict callable; None: zero residual, i.e. Ref-Only)."""
+                seed: int = 0, controller=None) -> tuple[dict[str, np.ndarray], dict]:
+    """One episode; ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)``, ``summary()``.
+
+    Without one, Ref-Only. The loop is written out (not ``env.rollout``) so that a
+    controller sees every transition, as Algorithm 2's adaptation needs.
+    """
     torch.manual_seed(seed)
+    controller = controller or RefOnly()
     env = make_env(robot, config, fault=fault, ref_leg=ref_leg, seed=seed)
     env.set_seed(seed)
-    zero = torch.zeros(1, 12)
-    policy = policy or (lambda td: td.set(keys.ACTION, zero))
-    td = env.rollout(config.max_steps, policy, break_when_any_done=True)[0]
+    controller.reset(env)
+    td, steps_td = env.reset(), []
+    for _ in range(config.max_steps):
+        td = env.step(controller.act(td))
+        controller.observe(td, env)
+        steps_td.append(td)
+        if td["next", "done"].any():
+            break
+        td = step_mdp(td)
     env.close()
+    td = torch.stack(steps_td, -1)[0]
     nxt = td["next"]
     steps = td.batch_size[0]
     dt = config.sim.control_dt
@@ -113,6 +144,9 @@ def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: s
         "stuck_max_error": float(stuck_err),
         "reference_leg": ref_leg,
     })
+    summary = controller.summary()
+    if summary:
+        metrics["adaptation"] = summary
     return data, metrics
 
 

@@ -251,3 +251,17 @@ def test_unknown_reference_leg_lists_valid_legs():
     with pytest.raises(ValueError, match="FL, FR, HL, HR"):
         gait.set_reference_leg("RL")
     assert gait.ref_leg == "FL"
+
+
+def test_switching_the_reference_leg_keeps_every_phase():
+    robot = make_robot("a1")
+    params = GaitParams(lookahead=0.0)
+    gait = ReferenceGait(robot, params, ref_leg="FL")
+    for _ in range(7):
+        gait.update(np.zeros(4))
+    before_s, before_stance = gait.phase()
+    q_before = gait.command()
+    gait.set_reference_leg("FR")
+    after_s, after_stance = gait.phase()
+    assert np.allclose(before_s, after_s) and np.array_equal(before_stance, after_stance)
+    assert np.allclose(q_before, gait.command())
