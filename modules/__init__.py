@@ -1,1 +1,15 @@
-"""Network roles (context encoder, actor, twin critics, recognizer): see issue 3."""
+"""Network roles, one per file: plain ``nn.Module`` cores wrapped as TensorDict modules."""
+
+from modules.actor import ActorCore, DeterministicActor, make_actor
+from modules.context_encoder import (
+           ContextEncoder,
+           kl_to_standard_normal,
+           make_context_encoder,
+           product_of_gaussians,
+)
+from modules.critics import make_qvalue, make_value
+from modules.recognizer import Recognizer, make_recognizer
+
+__all__ = ["ActorCore", "ContextEncoder", "DeterministicActor", "Recognizer", "kl_to_standard_normal",
+           "make_actor", "make_context_encoder", "make_qvalue", "make_recognizer", "make_value",
+           "product_of_gaussians"]

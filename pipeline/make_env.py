@@ -22,17 +22,26 @@ def make_gait(robot: RobotSpec, config: EnvConfig, params: GaitParams | None = N
                          heading=config.heading, ref_leg=ref_leg)
 
 
-def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *, fault: Fault | None = None,
-             tasks: Sequence[str | Sequence[str]] = (), level: int = 0, noise: bool = True,
-             residual_bound: float = 0.3, ref_leg: str = "FL", gait_params: GaitParams | None = None,
-             num_envs: int = 1, seed: int = 0) -> TransformedEnv:
-    """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy."""
+def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
+             fault: Fault | Sequence[Fault] | None = None, tasks: Sequence[str | Sequence[str]] = (),
+             level: int = 0, per_env: bool = False, noise: bool = True,
+             residual_bound: float = 0.3, ref_leg: str | Sequence[str] = "FL",
+             gait_params: GaitParams | None = None, num_envs: int = 1, seed: int = 0) -> TransformedEnv:
+    """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy.
+
+    ``fault`` is one fault for every robot or a sequence with one per robot; ``ref_leg``
+    is one leg or a sequence with one per robot.
+    """
     base = QuadrupedEnv(robot, config, num_envs=num_envs, seed=seed)
     if fault is None and not tasks:
         fault = Fault()  # healthy robot
-    transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, seed=seed)]
+    transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, per_env=per_env, seed=seed)]
     if noise:
         transforms.append(ObservationNoise(seed=seed))
-    transforms.append(RAGResidual(gait=make_gait(robot, config, gait_params, ref_leg),
-                                  bound=residual_bound))
-    return TransformedEnv(base, Compose(*transforms))
+    legs = [ref_leg] * num_envs if isinstance(ref_leg, str) else list(ref_leg)
+    rag = RAGResidual(gait=make_gait(robot, config, gait_params, legs[0]), bound=residual_bound)
+    transforms.append(rag)
+    env = TransformedEnv(base, Compose(*transforms))
+    for i, leg in enumerate(legs):
+        rag.set_reference_leg(leg, index=i)
+    return env

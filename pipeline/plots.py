@@ -61,3 +61,79 @@ def _runs(t: np.ndarray, on: np.ndarray, dt: float) -> list[tuple[float, float]]
     if start is not None:
         runs.append((t[start] - dt, (len(on) - start) * dt))
     return runs
+
+
+def plot_fig3(results: dict, path: str, title: str) -> None:
+    """Fig. 3 style: MELV and MERP per stuck joint (train tasks, then test), one bar per method."""
+    records = results["records"]
+    cases = list(results["cases"])
+    tasks = [t for split in results["splits"].values() for t in split]
+    methods = list(dict.fromkeys(r["method"] for r in records))
+    fig, axes = plt.subplots(2, len(cases), figsize=(6 * len(cases), 7), constrained_layout=True,
+                             squeeze=False)
+    width = 0.8 / max(len(methods), 1)
+    x = np.arange(len(tasks))
+    for col, case in enumerate(cases):
+        for row, metric in enumerate(("MELV", "MERP")):
+            ax = axes[row, col]
+            for k, method in enumerate(methods):
+                vals, errs = [], []
+                for task in tasks:
+                    rec = next((r for r in records if r["task"] == task and r["case"] == case
+                                and r["method"] == method), None)
+                    vals.append(rec[metric] if rec else np.nan)
+                    errs.append(rec[f"{metric}_std"] if rec else 0.0)
+                ax.bar(x + (k - (len(methods) - 1) / 2) * width, vals, width, yerr=errs, capsize=2,
+                       label=method)
+            n_train = len(next(iter(results["splits"].values())))
+            ax.axvline(n_train - 0.5, color="grey", lw=0.8, ls="--")
+            ax.set_xticks(x, tasks, rotation=30)
+            ax.set_ylim(0, 1.05)
+            ax.set_ylabel(f"{metric} (mean of r{1 if metric == 'MELV' else 2}, 0..1)")
+            angles = ", ".join(f"{k} {v}" for k, v in results["cases"][case].items())
+            ax.set_title(f"Case {case} ({angles} rad): {metric}")
+            ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)")
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_confusion(recognizer: dict, path: str) -> None:
+    """Fig. 10(b) style confusion matrix of the selection module."""
+    m = np.array(recognizer["confusion"])
+    legs = recognizer["legs"]
+    fig, ax = plt.subplots(figsize=(4.5, 4), constrained_layout=True)
+    ax.imshow(m, cmap="Blues")
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            ax.text(j, i, str(m[i, j]), ha="center", va="center")
+    ax.set_xticks(range(len(legs)), legs)
+    ax.set_yticks(range(len(legs)), legs)
+    ax.set_xlabel("predicted injured leg")
+    ax.set_ylabel("true injured leg")
+    acc = recognizer.get("accuracy")
+    ax.set_title(f"Recognizer (accuracy {acc:.2f})" if acc is not None else "Recognizer")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_learning_curves(history: dict, task_names: list[str], path: str, title: str) -> None:
+    """Fig. 4 style: reward per step and MELV per task over training frames."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    for name in task_names:
+        for ax, key in zip(axes, ("reward_per_step", "MELV")):
+            series = history.get(f"task/{name}/{key}", [])
+            if series:
+                steps, values = zip(*series)
+                ax.plot(steps, values, label=name)
+    axes[0].set_ylabel("reward per control step (Table I weights)")
+    axes[1].set_ylabel("MELV per step (mean r1, 0..1)")
+    for ax in axes:
+        ax.set_xlabel("environment steps (all robots)")
+        ax.legend(fontsize=8)
+    axes[0].set_title("Training reward per task (stochastic policy)")
+    axes[1].set_title("Velocity tracking per task during training")
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -82,32 +82,60 @@ class RefOnly:
     def observe(self, td, env) -> None:
         pass
 
-    def summary(self) -> dict:
-        return {}
+    def summary(self) -> list[dict]:
+        return []
 
 
-def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
-                seed: int = 0, controller=None) -> tuple[dict[str, np.ndarray], dict]:
-    """One episode; ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)``, ``summary()``.
+def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, ref_leg: str = "FL",
+                 seed: int = 0, controller=None) -> list[tuple[dict[str, np.ndarray], dict]]:
+    """One episode per fault, all robots stepped together in one batched env.
 
-    Without one, Ref-Only. The loop is written out (not ``env.rollout``) so that a
-    controller sees every transition, as Algorithm 2's adaptation needs.
+    ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)`` and
+    ``summary()`` (a list with one dict per robot); without one, Ref-Only. The loop
+    is written out (not ``env.rollout``) so that a controller sees every
+    transition, as Algorithm 2's adaptation needs. A robot's episode ends at its
+    first ``done``; the others go on.
     """
     torch.manual_seed(seed)
     controller = controller or RefOnly()
-    env = make_env(robot, config, fault=fault, ref_leg=ref_leg, seed=seed)
+    n = len(faults)
+    env = make_env(robot, config, fault=list(faults), ref_leg=ref_leg, num_envs=n, seed=seed)
     env.set_seed(seed)
     controller.reset(env)
     td, steps_td = env.reset(), []
+    ended = torch.zeros(n, dtype=torch.bool)
     for _ in range(config.max_steps):
         td = env.step(controller.act(td))
         controller.observe(td, env)
         steps_td.append(td)
-        if td["next", "done"].any():
+        ended |= td["next", "done"].reshape(n)
+        if ended.all():
             break
         td = step_mdp(td)
+    legs = env.transform[-1].reference_legs
     env.close()
-    td = torch.stack(steps_td, -1)[0]
+    history = torch.stack(steps_td, -1)
+    summaries = controller.summary() or [{}] * n
+    results = []
+    for i in range(n):
+        done = history["next", "done"][i].reshape(-1)
+        steps = int(done.nonzero()[0, 0]) + 1 if done.any() else done.numel()
+        data, metrics = _episode(history[i, :steps], faults[i], config)
+        metrics["reference_leg"] = legs[i]
+        if summaries[i]:
+            metrics["adaptation"] = summaries[i]
+        results.append((data, metrics))
+    return results
+
+
+def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
+                seed: int = 0, controller=None) -> tuple[dict[str, np.ndarray], dict]:
+    """One robot, one episode (see ``run_episodes``)."""
+    return run_episodes(robot, [fault], config, ref_leg=ref_leg, seed=seed, controller=controller)[0]
+
+
+def _episode(td, fault: Fault, config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
+    """The rollout arrays and metrics of one robot's episode, ``td`` of shape [steps]."""
     nxt = td["next"]
     steps = td.batch_size[0]
     dt = config.sim.control_dt
@@ -142,11 +170,7 @@ def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: s
         "max_abs_pitch": float(np.abs(data["base_rpy"][:, 1]).max()),
         "contact_correlation": contact_correlation(data["foot_contact"]),
         "stuck_max_error": float(stuck_err),
-        "reference_leg": ref_leg,
     })
-    summary = controller.summary()
-    if summary:
-        metrics["adaptation"] = summary
     return data, metrics
 
 

@@ -36,11 +36,14 @@ class FaultInjection(Transform):
     lean on purpose: each extra key costs TorchRL time on every step.
     """
 
-    def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (), fault: Fault | None = None,
-                 level: int = 0, seed: int | None = None):
+    def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (),
+                 fault: Fault | Sequence[Fault] | None = None, level: int = 0, per_env: bool = False,
+                 seed: int | None = None):
         super().__init__(in_keys=[], out_keys=[TASK_ID])
         if fault is None and not tasks:
             raise FaultError("FaultInjection needs a task set or a fixed fault")
+        if fault is not None and not isinstance(fault, Fault):
+            fault = tuple(fault)
         self.tasks = [tuple([t]) if isinstance(t, str) else tuple(t) for t in tasks]
         for task in self.tasks:
             if not 1 <= len(task) <= MAX_STUCK:
@@ -48,6 +51,7 @@ class FaultInjection(Transform):
             for joint in task:
                 check_joint(joint)
         self.fixed = fault
+        self.per_env = per_env
         self.set_level(level)
         self.rng = np.random.default_rng(seed)
         self.faults: list[Fault] = []
@@ -58,15 +62,24 @@ class FaultInjection(Transform):
             raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
         self.level = int(level)
 
-    def set_fault(self, fault: Fault | None) -> None:
-        """Fix the fault for the next resets (``None`` goes back to sampling tasks)."""
+    def set_fault(self, fault: Fault | Sequence[Fault] | None) -> None:
+        """Fix the fault (one, or one per robot) for the next resets; ``None`` samples tasks."""
         self.fixed = fault
 
-    def sample(self) -> tuple[Fault, int]:
-        """One fault and its task index (-1 for a fixed fault)."""
-        if self.fixed is not None:
+    def sample(self, robot: int = 0) -> tuple[Fault, int]:
+        """Robot ``robot``'s next fault and its task index (-1 for a fixed fault).
+
+        With ``per_env`` robot i always gets task ``i % len(tasks)`` (Algorithm 1
+        collects every task each round); otherwise the task is drawn at random.
+        """
+        if isinstance(self.fixed, Fault):
             return self.fixed, -1
-        index = int(self.rng.integers(len(self.tasks)))
+        if self.fixed is not None:
+            return self.fixed[robot], -1
+        if self.per_env:
+            index = robot % len(self.tasks)
+        else:
+            index = int(self.rng.integers(len(self.tasks)))
         task = self.tasks[index]
         return Fault(task, tuple(sample_angle(j, self.level, self.rng) for j in task)), index
 
@@ -79,7 +92,7 @@ class FaultInjection(Transform):
         if tensordict is None:
             tensordict = TensorDict({}, batch_size=batch)
         for i in np.flatnonzero(reset_mask(tensordict, n)):
-            self.faults[i], self.task_index[i] = self.sample()
+            self.faults[i], self.task_index[i] = self.sample(i)
         mask = np.stack([f.mask for f in self.faults])
         angle = np.stack([f.angle_vector for f in self.faults])  # float64: angles reach the sim exactly
         tensordict.set(keys.FAULT_MASK, torch.from_numpy(mask).reshape(*batch, -1))

@@ -1,0 +1,24 @@
+"""Recognition network: z to logits over the four legs (which one is injured), eq. (17)."""
+
+from __future__ import annotations
+
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torchrl.modules import MLP
+
+
+class Recognizer(nn.Module):
+    """Plain core: ``z`` (..., latent) -> leg logits (..., 4)."""
+
+    def __init__(self, latent_dim: int = 5, hidden: tuple[int, ...] = (200, 200, 200), num_legs: int = 4):
+        super().__init__()
+        self.net = MLP(in_features=latent_dim, out_features=num_legs, num_cells=list(hidden),
+                       activation_class=nn.ReLU)
+
+    def forward(self, z):
+        return self.net(z)
+
+
+def make_recognizer(latent_dim: int = 5, hidden: tuple[int, ...] = (200, 200, 200), *,
+                    in_key: str = "z", out_key: str = "leg_logits") -> TensorDictModule:
+    return TensorDictModule(Recognizer(latent_dim, hidden), in_keys=[in_key], out_keys=[out_key])

@@ -1,0 +1,64 @@
+"""What a run's saved config (a plain dict) means: agent, robot, tasks, evaluation settings.
+
+Recipes own their config dataclass; checkpoints store it as a dict, so evaluation and
+rollouts rebuild a run from the dict alone and never import a recipe.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from pipeline.agent import Agent, AgentConfig
+from pipeline.env import EnvConfig
+from pipeline.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN
+from pipeline.robots import make_robot
+from pipeline.sim import SimConfig
+from pipeline.training import load_checkpoint
+
+TASK_SETS = ("forward", "diagonal")
+
+
+def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:
+    """Forward: train on the FL/FR hips and knees, test on HL/HR. Diagonal: all 12 joints."""
+    if experiment == "forward":
+        return {"train": FORWARD_TRAIN, "test": FORWARD_TEST}
+    if experiment == "diagonal":
+        return {"train": DIAGONAL_TASKS}
+    raise ValueError(f"unknown experiment {experiment!r}; valid choices: {', '.join(TASK_SETS)}")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """The parts of a run's config that evaluation needs."""
+
+    config: dict
+
+    def splits(self) -> dict[str, tuple[str, ...]]:
+        return task_splits(self.config["experiment"])
+
+    @property
+    def adapt_steps(self) -> int:
+        return int(self.config["adapt_steps"])
+
+    def eval_env_config(self) -> EnvConfig:
+        c = self.config
+        heading = math.pi / 4 if c["experiment"] == "diagonal" else 0.0
+        return EnvConfig(sim=SimConfig(terrain=c.get("terrain", "flat")),
+                         episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
+
+    def agent_config(self) -> AgentConfig:
+        names = {f.name for f in fields(AgentConfig)}
+        values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in self.config.items() if k in names}
+        return AgentConfig(**values)
+
+
+def agent_from_checkpoint(path: str, urdf: str | None = None):
+    """(agent with the checkpoint's weights, robot spec, RunSpec); ``CliError`` on a bad file."""
+    payload = load_checkpoint(path)
+    spec = RunSpec(payload["config"])
+    robot = make_robot(spec.config["robot"], urdf or spec.config.get("urdf"))
+    agent = Agent(spec.agent_config())
+    agent.load_state_dict(payload["agent"])
+    agent.eval()
+    return agent, robot, spec

@@ -1,0 +1,262 @@
+"""Ref+MetaRL: meta-SAC with a context encoder, recognizer and online adaptation (Algorithms 1-2).
+
+    python recipes/meta_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+Bill of materials: config -> env (sim + FaultInjection + ObservationNoise + RAGResidual,
+one robot per training task) -> modules -> loss -> collector -> per-task buffers ->
+optimizers -> the loop -> evaluation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+import tyro
+from tensordict.nn import TensorDictSequential
+from tqdm import tqdm
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
+
+from pipeline import keys  # noqa: E402
+from pipeline.agent import Agent  # noqa: E402
+from pipeline.buffers import TaskBuffers  # noqa: E402
+from pipeline.cli import BAD_INPUT, CliError, fail  # noqa: E402
+from pipeline.env import EnvConfig  # noqa: E402
+from pipeline.evaluate import evaluate, format_table, relative_gain, write_results  # noqa: E402
+from pipeline.faults import Fault, level_for_progress, uninjured_reference_leg  # noqa: E402
+from pipeline.make_env import make_env  # noqa: E402
+from pipeline.meta_sac import MetaSACLoss, total_loss  # noqa: E402
+from pipeline.plots import plot_learning_curves  # noqa: E402
+from pipeline.robots import LEGS, make_robot  # noqa: E402
+from pipeline.run import RunSpec, task_splits  # noqa: E402
+from pipeline.training import (  # noqa: E402
+    MetricLog, Timer, ZSource, load_checkpoint, make_collector, rng_state, round_stats,
+    save_checkpoint, set_rng_state, store_round)
+
+
+@dataclass
+class Config:
+    """Every field can be set on the command line; ``--preset`` picks the defaults."""
+
+    preset: str = "quick"
+    """smoke (seconds, for tests), quick (the make-train default), paper (Table II scale)."""
+    robot: str = "a1"
+    """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
+    urdf: str | None = None
+    experiment: str = "forward"
+    """forward: train FL/FR hip+knee, test HL/HR; diagonal: all 12 joints at heading pi/4."""
+    seed: int = 0
+    speed: float = 0.5
+    """Target speed (m/s)."""
+    episode_seconds: float = 10.0
+    total_frames: int = 120_000
+    """Environment steps over all robots."""
+    steps_per_phase: int = 50
+    """Per robot and round: steps with z from the prior, then as many with the posterior z."""
+    updates_per_round: int = 60
+    """Gradient steps after each collection round (each over all training tasks)."""
+    warmup_frames: int = 4_000
+    """Frames collected before the first gradient step."""
+    batch_size: int = 128
+    """Actor/critic samples per task and gradient step (Table II: 256)."""
+    context_batch_size: int = 64
+    """Context transitions per task for z (Table II: 64)."""
+    buffer_size: int = 1_000_000
+    context_capacity: int = 400
+    lr: float = 3e-4
+    gamma: float = 0.99
+    tau: float = 5e-3
+    kl_weight: float = 0.1
+    """beta of eq. (2)."""
+    reward_scale: float = 1.0
+    alpha_init: float = 0.1
+    fixed_alpha: bool = False
+    latent_dim: int = 5
+    encoder_hidden: tuple[int, ...] = (200, 200, 200)
+    recognizer_hidden: tuple[int, ...] = (200, 200, 200)
+    actor_hidden: tuple[int, ...] = (256, 256)
+    critic_hidden: tuple[int, ...] = (256, 256)
+    residual_bound: float = 0.3
+    adapt_steps: int = 50
+    """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
+    eval_seeds: tuple[int, ...] = (0, 1, 2)
+    eval_seconds: float = 10.0
+    checkpoint_every: int = 20
+    """Rounds between checkpoints (and at the end)."""
+    logger: str = "wandb"
+    """wandb (offline when no WANDB_API_KEY), csv or none."""
+    runs_dir: str = "runs"
+    run_name: str | None = None
+    resume: str | None = None
+    """A checkpoint to continue from, with its counters, optimizers, curriculum and RNG."""
+
+
+PRESETS = {
+    "smoke": dict(total_frames=480, steps_per_phase=10, updates_per_round=2, warmup_frames=80,
+                  batch_size=16, context_batch_size=8, buffer_size=2_000, context_capacity=40,
+                  encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32,),
+                  critic_hidden=(32,), adapt_steps=10, eval_seeds=(0,), eval_seconds=1.0,
+                  episode_seconds=2.0, checkpoint_every=2, logger="none"),
+    "quick": {},
+    "paper": dict(total_frames=2_000_000, updates_per_round=400, warmup_frames=20_000, batch_size=256,
+                  actor_hidden=(300, 300, 300), critic_hidden=(300, 300, 300), checkpoint_every=10),
+}
+
+
+def parse(argv: list[str] | None = None) -> Config:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    preset = "quick"
+    for i, arg in enumerate(argv):
+        if arg.startswith("--preset"):
+            preset = arg.split("=", 1)[1] if "=" in arg else (argv[i + 1] if i + 1 < len(argv) else "")
+    if preset not in PRESETS:
+        raise CliError(f"unknown preset {preset!r}; valid choices: {', '.join(PRESETS)}")
+    return tyro.cli(Config, args=argv, default=Config(preset=preset, **PRESETS[preset]))
+
+
+def validate(cfg: Config) -> None:
+    task_splits(cfg.experiment) if cfg.experiment in ("forward", "diagonal") else None
+    if cfg.experiment not in ("forward", "diagonal"):
+        raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
+    if cfg.logger not in ("wandb", "csv", "none"):
+        raise CliError(f"unknown logger {cfg.logger!r}; valid choices: wandb, csv, none")
+    make_robot(cfg.robot, cfg.urdf)
+
+
+def main(cfg: Config) -> dict:
+    validate(cfg)
+    torch.manual_seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    robot = make_robot(cfg.robot, cfg.urdf)
+    splits = task_splits(cfg.experiment)
+    tasks = list(splits["train"])
+    n = len(tasks)
+    name = cfg.run_name or f"{robot.name}__meta_sac__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
+    run_dir = os.path.join(cfg.runs_dir, name)
+    os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
+    with open(os.path.join(run_dir, "config.json"), "w") as f:
+        json.dump(dataclasses.asdict(cfg), f, indent=2)
+
+    # Env: robot i always runs training task i, with an uninjured reference leg (known in training).
+    heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
+    env_cfg = EnvConfig(episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading)
+    ref_legs = [uninjured_reference_leg(Fault((t,), (0.0,))) for t in tasks]
+    env = make_env(robot, env_cfg, tasks=tasks, per_env=True, level=0, num_envs=n,
+                   residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
+    faults = env.transform[0]
+    legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks])
+
+    # Modules and loss.
+    agent = Agent(RunSpec(dataclasses.asdict(cfg)).agent_config())
+    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                       recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
+                       alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha, reward_scale=cfg.reward_scale)
+    target_updater = loss.target_updater(cfg.tau)
+    optimizer = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+
+    # Collector (z first, then the actor) and per-task buffers.
+    z_source = ZSource(n, cfg.latent_dim)
+    collector = make_collector(env, TensorDictSequential(z_source, agent.actor), n, cfg.steps_per_phase)
+    batches = iter(collector)
+    buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
+                          batch_size=cfg.batch_size, context_batch_size=cfg.context_batch_size)
+
+    log = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg))
+    frames, rounds, updates = 0, 0, 0
+    if cfg.resume:
+        state = load_checkpoint(cfg.resume)
+        agent.load_state_dict(state["agent"])
+        loss.load_state_dict(state["loss"])
+        optimizer.load_state_dict(state["optimizer"])
+        buffers.load_state_dict(state["buffers"])
+        frames, rounds, updates = state["frames"], state["rounds"], state["updates"]
+        faults.rng.bit_generator.state = state["fault_rng"]
+        set_rng_state(state["rng"])
+        log.history.update({k: list(v) for k, v in state["history"].items()})
+
+    def checkpoint(path: str) -> None:
+        save_checkpoint(path, {
+            "config": dataclasses.asdict(cfg), "agent": agent.state_dict(), "loss": loss.state_dict(),
+            "optimizer": optimizer.state_dict(), "buffers": buffers.state_dict(), "frames": frames,
+            "rounds": rounds, "updates": updates, "fault_rng": faults.rng.bit_generator.state,
+            "rng": rng_state(), "history": dict(log.history), "level": faults.level})
+
+    timer, frames_per_round = Timer(), 2 * n * cfg.steps_per_phase
+    total_rounds = -(-cfg.total_frames // frames_per_round)
+    bar = tqdm(total=total_rounds, initial=rounds, desc="meta-SAC rounds", dynamic_ncols=True)
+    first_losses = None
+    while rounds < total_rounds:
+        faults.set_level(level_for_progress(frames / cfg.total_frames))  # Table IV curriculum
+        with timer("collect"):
+            for task in range(n):  # Algorithm 1, line 4
+                buffers.start_round(task)
+            z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
+            store_round(next(batches), buffers)
+            with torch.no_grad():
+                context = torch.stack([c.sample()["context"] for c in buffers.context])
+                loc, var = agent.posterior(context)
+            z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
+            data = next(batches)
+            store_round(data, buffers)
+        frames += frames_per_round
+        rounds += 1
+        stats = round_stats(data, tasks)
+        if frames >= cfg.warmup_frames:
+            with timer("update"):
+                for _ in range(cfg.updates_per_round):
+                    batch, context = buffers.sample()
+                    losses = loss(batch, context, legs)
+                    optimizer.zero_grad()
+                    total_loss(losses).backward()
+                    optimizer.step()
+                    target_updater.step()
+                    updates += 1
+            first_losses = first_losses or {k: float(v) for k, v in losses.items()}
+            stats.update({f"train/{k}": float(v) for k, v in losses.items()})
+        stats.update({"time/collect_s": timer.totals["collect"], "time/update_s": timer.totals["update"],
+                      "time/updates": updates, "train/curriculum_level": faults.level})
+        log.log(stats, frames)
+        bar.update(1)
+        bar.set_postfix(level=faults.level, reward=f"{stats['train/reward_per_step']:.2f}",
+                        q=f"{stats.get('train/loss_qvalue', float('nan')):.3f}")
+        if rounds % cfg.checkpoint_every == 0 or rounds == total_rounds:
+            checkpoint(os.path.join(run_dir, "checkpoints", "last.pt"))
+    bar.close()
+    collector.shutdown()
+    log.write_csv(os.path.join(run_dir, "metrics.csv"))
+    plot_learning_curves(log.history, tasks, os.path.join(run_dir, "learning_curves.png"),
+                         f"meta-SAC on {robot.name}, seed {cfg.seed}")
+
+    # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs Ref+MetaRL.
+    agent.eval()
+    spec = RunSpec(dataclasses.asdict(cfg))
+    results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
+                       seeds=cfg.eval_seeds, adapt_steps=cfg.adapt_steps)
+    results.update({"run": name, "frames": frames, "updates": updates,
+                    "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
+    write_results(results, run_dir, f"{robot.name}: {name}")
+    eval_metrics = {f"eval/{k}/{m}": v[m] for k, v in results["summary"].items() for m in ("MELV", "MERP")}
+    if "test" in splits:
+        eval_metrics.update({f"eval/test/{k}": v for k, v in relative_gain(results).items()})
+    log.log(eval_metrics, frames)
+    log.close()
+    print(format_table(results))
+    return {"run_dir": run_dir, "frames": frames, "rounds": rounds, "updates": updates,
+            "first_losses": first_losses, "results": results}
+
+
+if __name__ == "__main__":
+    try:
+        config = parse()
+        main(config)
+    except BAD_INPUT as err:
+        sys.exit(fail(err))
