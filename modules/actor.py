@@ -9,14 +9,25 @@ from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
 
 class ActorCore(nn.Module):
-    """Plain core: (observation, z) -> (loc, scale) of the pre-tanh Gaussian."""
+    """Plain core: (observation, z) -> (loc, scale) of the pre-tanh Gaussian.
+
+    It starts close to the RAG: a near-zero mean and a pre-tanh scale of
+    ``init_scale`` (0.2: about 0.06 rad of residual noise with a 0.3 rad bound), so
+    early episodes are mostly positive samples, the point of residual learning
+    (section III-C). A unit scale starts with +-0.3 rad of noise on every joint at
+    50 Hz, and the robots mostly fall.
+    """
 
     def __init__(self, obs_dim: int, latent_dim: int, action_dim: int,
-                 hidden: tuple[int, ...] = (300, 300, 300)):
+                 hidden: tuple[int, ...] = (300, 300, 300), init_scale: float = 0.2):
         super().__init__()
         self.net = MLP(in_features=obs_dim + latent_dim, out_features=2 * action_dim,
                        num_cells=list(hidden), activation_class=nn.ReLU)
-        self.extract = NormalParamExtractor(scale_mapping="biased_softplus_1.0", scale_lb=1e-4)
+        last = self.net[-1]
+        with torch.no_grad():
+            last.weight.mul_(0.01)
+            last.bias.zero_()
+        self.extract = NormalParamExtractor(scale_mapping=f"biased_softplus_{init_scale}", scale_lb=1e-4)
 
     def forward(self, observation: torch.Tensor, z: torch.Tensor):
         return self.extract(self.net(torch.cat([observation, z], -1)))

@@ -1,4 +1,7 @@
-"""Benchmarks (not timed tests): ``python -m pipeline.bench env [--robot a1] [--steps N] [--json FILE]``.
+"""Benchmarks (not timed tests).
+
+    python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
+    python -m pipeline.bench update [--json FILE]
 
 ``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
 over ``QuadrupedSim`` driven by the numpy gait (no torch) and (b) the full TorchRL
@@ -81,6 +84,25 @@ def bench_env(args) -> dict:
             "sim_hz": config.sim.sim_hz, "action_repeat": config.sim.action_repeat, "rows": rows}
 
 
+def bench_update_cli(args) -> dict:
+    from pipeline.bench_update import bench_loop, bench_update
+
+    torch.set_num_threads(2)
+    result = bench_update(batch=args.batch_size, context=args.context_batch_size, steps=args.steps,
+                          rounds=args.rounds)
+    print(f"meta-SAC gradient step, {result['tasks']} tasks x batch {result['batch_size']} "
+          f"(context {result['context_batch_size']}), Table II networks: project "
+          f"{result['project_ms']:.1f} ms, plain torch {result['plain_ms']:.1f} ms, "
+          f"ratio {result['ratio']:.3f} (target <= 1.15)", flush=True)
+    if args.loop_rounds > 0:
+        result["loop"] = bench_loop(args.loop_rounds)
+        loop = result["loop"]
+        print(f"quick-preset loop: {loop['env_steps_per_s']:.1f} env steps/s overall "
+              f"({loop['collect_steps_per_s']:.1f} while collecting), "
+              f"{loop['updates_per_s']:.1f} gradient steps/s while updating")
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m pipeline.bench", description=__doc__)
     sub = parser.add_subparsers(dest="what", required=True)
@@ -91,11 +113,24 @@ def main(argv: list[str] | None = None) -> int:
     env.add_argument("--num-envs", type=int, nargs="+", default=[1, 8],
                      help="robots per env (each value measured in the same run)")
     env.add_argument("--json", default=None, help="also write the figures to this file")
+    upd = sub.add_parser("update", help="one meta-SAC gradient step: project vs plain torch")
+    upd.add_argument("--steps", type=int, default=20, help="gradient steps per round")
+    upd.add_argument("--rounds", type=int, default=3)
+    upd.add_argument("--batch-size", type=int, default=256)
+    upd.add_argument("--context-batch-size", type=int, default=64)
+    upd.add_argument("--loop-rounds", type=int, default=6,
+                     help="rounds of the quick preset's loop to time for env steps/s (0: skip)")
+    upd.add_argument("--json", default=None, help="also write the figures to this file")
     args = parser.parse_args(argv)
     try:
-        if args.steps <= 0 or args.rounds <= 0 or min(args.num_envs) <= 0:
-            raise CliError("--steps, --rounds and --num-envs must be positive integers")
-        result = bench_env(args)
+        if args.steps <= 0 or args.rounds <= 0:
+            raise CliError("--steps and --rounds must be positive integers")
+        if args.what == "env":
+            if min(args.num_envs) <= 0:
+                raise CliError("--num-envs must be positive integers")
+            result = bench_env(args)
+        else:
+            result = bench_update_cli(args)
     except BAD_INPUT as err:
         return fail(err)
     if args.json:

@@ -10,7 +10,11 @@ Where TorchRL's defaults differ from the paper, and what this module does:
   square is read as the usual per-network regression.
 * Alpha. TorchRL learns alpha towards a target entropy; the paper names alpha a
   "regularization coefficient" without a value. We keep TorchRL's learned alpha
-  (``fixed_alpha=False``, target entropy -dim(A)) and make it configurable.
+  (``fixed_alpha=False``) but rescale its usual target, -dim(A) for actions in
+  [-1, 1], to the residual's bound b: dim(A) (log b - 1). With b = 0.3 that is
+  about 0.03 rad of exploration noise per joint; the unscaled target asks for
+  about 0.1 rad, and in our first quick runs the reward per step then fell from
+  +0.4 (the RAG alone) to -0.7 and stayed there.
 * Target vs online Q in the V target (eq. 5). TorchRL's ``value_loss`` uses the
   target Q params; with ``delay_qvalue=False`` those are the online Q params,
   detached, which is eq. (5). The Q target uses the Polyak-averaged target V
@@ -21,6 +25,8 @@ Where TorchRL's defaults differ from the paper, and what this module does:
 """
 
 from __future__ import annotations
+
+import math
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -65,13 +71,14 @@ class MetaSACLoss(nn.Module):
 
     def __init__(self, *, actor, qvalue, value, encoder, recognizer, gamma: float = 0.99,
                  kl_weight: float = 0.1, alpha_init: float = 1.0, fixed_alpha: bool = False,
-                 action_dim: int = 12, reward_scale: float = 1.0):
+                 action_dim: int = 12, action_bound: float = 0.3, reward_scale: float = 1.0):
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.kl_weight, self.reward_scale = kl_weight, reward_scale
         self.sac = _PaperSACLoss(actor_network=actor, qvalue_network=qvalue, value_network=value,
                                  num_qvalue_nets=2, loss_function="l2", alpha_init=alpha_init,
-                                 fixed_alpha=fixed_alpha, target_entropy=-float(action_dim),
+                                 fixed_alpha=fixed_alpha,
+                                 target_entropy=action_dim * (math.log(action_bound) - 1.0),
                                  delay_actor=False, delay_qvalue=False, delay_value=True)
         self.sac.make_value_estimator(gamma=gamma)
 
@@ -115,5 +122,7 @@ class MetaSACLoss(nn.Module):
 LOSS_KEYS = ("loss_qvalue", "loss_actor", "loss_value", "loss_alpha", "loss_kl", "loss_recognizer")
 
 
-def total_loss(losses: TensorDict) -> torch.Tensor:
-    return sum(losses[k] for k in LOSS_KEYS)
+def total_loss(losses: TensorDict, *, actor: bool = True) -> torch.Tensor:
+    """The objective; ``actor=False`` leaves the actor and alpha out (critic warm-up)."""
+    skip = () if actor else ("loss_actor", "loss_alpha")
+    return sum(losses[k] for k in LOSS_KEYS if k not in skip)

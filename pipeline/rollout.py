@@ -37,7 +37,8 @@ MAX_SPEED = 1.5
 
 def parse_args(argv: list[str] | None):
     parser = ArgumentParser(prog="python -m pipeline.rollout", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policy", required=True, help=f"one of: {', '.join(POLICIES)}")
+    parser.add_argument("--policy", required=True,
+                        help=f"{', '.join(POLICIES)} or a meta-SAC checkpoint (Ref+MetaRL with adaptation)")
     add_robot_args(parser)
     parser.add_argument("--stuck", nargs="*", default=[], metavar="JOINT=ANGLE",
                         help="stuck joints, e.g. FL_knee=1.8 (rad, paper convention)")
@@ -53,8 +54,9 @@ def parse_args(argv: list[str] | None):
 
 
 def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
-    if args.policy not in POLICIES:
-        raise CliError(f"unknown policy {args.policy!r}; valid choices: {', '.join(POLICIES)}")
+    if args.policy not in POLICIES and not os.path.isfile(args.policy):
+        raise CliError(f"unknown policy {args.policy!r}; valid choices: {', '.join(POLICIES)} "
+                       "or a checkpoint file (runs/<run>/checkpoints/last.pt)")
     robot = make_robot(args.robot, args.urdf)
     fault = parse_stuck(args.stuck, robot)
     if not 0.0 <= args.speed <= MAX_SPEED:
@@ -206,16 +208,30 @@ def main(argv: list[str] | None = None) -> int:
         robot, fault, config = validate(args)
     except BAD_INPUT as err:
         return fail(err)
+    controller = None
+    if args.policy not in POLICIES:
+        from pipeline.adaptation import Adaptive
+        from pipeline.run import agent_from_checkpoint
+
+        try:
+            agent, _, spec = agent_from_checkpoint(args.policy, urdf=args.urdf)
+        except BAD_INPUT as err:
+            return fail(err)
+        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=[
+            fault.injured_legs[0] if fault.joints else None])
     torch.set_num_threads(1)
-    data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed)
+    data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed,
+                                controller=controller)
     metrics.update({"policy": args.policy, "robot": robot.name, "stuck": fault.as_dict(),
                     "speed": config.speed, "heading": config.heading, "terrain": config.sim.terrain,
                     "seed": args.seed, "sim": dataclasses.asdict(config.sim)})
     stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
-    title = f"{args.policy} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
+    policy_name = args.policy if args.policy in POLICIES else "ref+metarl"
+    metrics["policy"] = policy_name
+    title = f"{policy_name} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
     write_outputs(args.out, data, metrics, title)
     dx, dy = metrics["distance"]
-    print(f"{args.policy} {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
+    print(f"{policy_name} {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
           f"return {metrics['return']:.1f} steps {metrics['steps']}/{config.max_steps} "
           f"fell {metrics['fell']} distance ({dx:.2f}, {dy:.2f}) m -> {args.out}")
     return 0

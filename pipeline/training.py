@@ -40,7 +40,7 @@ class ZSource(TensorDictModuleBase):
 def make_collector(env, policy, num_envs: int, steps: int) -> Collector:
     """A TorchRL collector yielding [num_envs, steps] batches; envs reset themselves when done."""
     return Collector(env, policy, frames_per_batch=num_envs * steps, total_frames=-1,
-                     split_trajs=False)
+                     split_trajs=False, auto_register_policy_transforms=False)
 
 
 def store_round(data: TensorDictBase, buffers: TaskBuffers, *, to_context: bool = True) -> None:

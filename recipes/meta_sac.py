@@ -14,7 +14,7 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -25,7 +25,6 @@ from tqdm import tqdm
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
-from pipeline import keys  # noqa: E402
 from pipeline.agent import Agent  # noqa: E402
 from pipeline.buffers import TaskBuffers  # noqa: E402
 from pipeline.cli import BAD_INPUT, CliError, fail  # noqa: E402
@@ -38,8 +37,17 @@ from pipeline.plots import plot_learning_curves  # noqa: E402
 from pipeline.robots import LEGS, make_robot  # noqa: E402
 from pipeline.run import RunSpec, task_splits  # noqa: E402
 from pipeline.training import (  # noqa: E402
-    MetricLog, Timer, ZSource, load_checkpoint, make_collector, rng_state, round_stats,
-    save_checkpoint, set_rng_state, store_round)
+    MetricLog,
+    Timer,
+    ZSource,
+    load_checkpoint,
+    make_collector,
+    rng_state,
+    round_stats,
+    save_checkpoint,
+    set_rng_state,
+    store_round,
+)
 
 
 @dataclass
@@ -57,14 +65,17 @@ class Config:
     speed: float = 0.5
     """Target speed (m/s)."""
     episode_seconds: float = 10.0
-    total_frames: int = 120_000
+    total_frames: int = 80_000
     """Environment steps over all robots."""
     steps_per_phase: int = 50
     """Per robot and round: steps with z from the prior, then as many with the posterior z."""
-    updates_per_round: int = 60
+    updates_per_round: int = 40
     """Gradient steps after each collection round (each over all training tasks)."""
     warmup_frames: int = 4_000
     """Frames collected before the first gradient step."""
+    actor_warmup_updates: int = 2_000
+    """Gradient steps that train only the critics, V, encoder and recognizer before the actor
+    moves: a freshly initialised Q pulls the residual to its bounds, and the robots fall."""
     batch_size: int = 128
     """Actor/critic samples per task and gradient step (Table II: 256)."""
     context_batch_size: int = 64
@@ -72,12 +83,19 @@ class Config:
     buffer_size: int = 1_000_000
     context_capacity: int = 400
     lr: float = 3e-4
+    """Learning rate of the critics, V, encoder, recognizer and alpha (Table II)."""
+    actor_lr: float = 1e-4
+    """Learning rate of the actor (Table II: 3e-4); lower in the quick preset, where the
+    critics have seen little data and a fast actor runs to the residual's bounds."""
     gamma: float = 0.99
     tau: float = 5e-3
     kl_weight: float = 0.1
     """beta of eq. (2)."""
     reward_scale: float = 1.0
-    alpha_init: float = 0.1
+    alpha_init: float = 1e-3
+    """Initial entropy weight (learned). With 0.1 the entropy bonus outweighed the reward's
+    differences between actions: the actor's scale grew from 0.2 to 0.7 in 800 updates
+    (0.08 rad of mean residual) and the robots fell (reward per step +0.4 -> -1.2)."""
     fixed_alpha: bool = False
     latent_dim: int = 5
     encoder_hidden: tuple[int, ...] = (200, 200, 200)
@@ -101,12 +119,14 @@ class Config:
 
 PRESETS = {
     "smoke": dict(total_frames=480, steps_per_phase=10, updates_per_round=2, warmup_frames=80,
+                  actor_warmup_updates=2,
                   batch_size=16, context_batch_size=8, buffer_size=2_000, context_capacity=40,
                   encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32,),
                   critic_hidden=(32,), adapt_steps=10, eval_seeds=(0,), eval_seconds=1.0,
                   episode_seconds=2.0, checkpoint_every=2, logger="none"),
     "quick": {},
     "paper": dict(total_frames=2_000_000, updates_per_round=400, warmup_frames=20_000, batch_size=256,
+                  actor_warmup_updates=10_000, actor_lr=3e-4,
                   actor_hidden=(300, 300, 300), critic_hidden=(300, 300, 300), checkpoint_every=10),
 }
 
@@ -123,7 +143,6 @@ def parse(argv: list[str] | None = None) -> Config:
 
 
 def validate(cfg: Config) -> None:
-    task_splits(cfg.experiment) if cfg.experiment in ("forward", "diagonal") else None
     if cfg.experiment not in ("forward", "diagonal"):
         raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
     if cfg.logger not in ("wandb", "csv", "none"):
@@ -133,6 +152,7 @@ def validate(cfg: Config) -> None:
 
 def main(cfg: Config) -> dict:
     validate(cfg)
+    state = load_checkpoint(cfg.resume) if cfg.resume else None  # a bad file fails before any write
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
@@ -140,7 +160,8 @@ def main(cfg: Config) -> dict:
     splits = task_splits(cfg.experiment)
     tasks = list(splits["train"])
     n = len(tasks)
-    name = cfg.run_name or f"{robot.name}__meta_sac__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
+    name = (cfg.run_name or (state or {}).get("run_name")
+            or f"{robot.name}__meta_sac__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     run_dir = os.path.join(cfg.runs_dir, name)
     os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
     with open(os.path.join(run_dir, "config.json"), "w") as f:
@@ -159,9 +180,13 @@ def main(cfg: Config) -> dict:
     agent = Agent(RunSpec(dataclasses.asdict(cfg)).agent_config())
     loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
                        recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
-                       alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha, reward_scale=cfg.reward_scale)
+                       alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
+                       action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale)
     target_updater = loss.target_updater(cfg.tau)
-    optimizer = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+    actor_ids = {id(p) for p in agent.actor.parameters()}
+    optimizer = torch.optim.Adam([
+        {"params": [p for p in loss.parameters() if id(p) in actor_ids], "lr": cfg.actor_lr},
+        {"params": [p for p in loss.parameters() if id(p) not in actor_ids], "lr": cfg.lr}])
 
     # Collector (z first, then the actor) and per-task buffers.
     z_source = ZSource(n, cfg.latent_dim)
@@ -172,8 +197,7 @@ def main(cfg: Config) -> dict:
 
     log = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg))
     frames, rounds, updates = 0, 0, 0
-    if cfg.resume:
-        state = load_checkpoint(cfg.resume)
+    if state is not None:
         agent.load_state_dict(state["agent"])
         loss.load_state_dict(state["loss"])
         optimizer.load_state_dict(state["optimizer"])
@@ -185,9 +209,9 @@ def main(cfg: Config) -> dict:
 
     def checkpoint(path: str) -> None:
         save_checkpoint(path, {
-            "config": dataclasses.asdict(cfg), "agent": agent.state_dict(), "loss": loss.state_dict(),
-            "optimizer": optimizer.state_dict(), "buffers": buffers.state_dict(), "frames": frames,
-            "rounds": rounds, "updates": updates, "fault_rng": faults.rng.bit_generator.state,
+            "config": dataclasses.asdict(cfg), "run_name": name, "agent": agent.state_dict(),
+            "loss": loss.state_dict(), "optimizer": optimizer.state_dict(),
+            "buffers": buffers.state_dict(), "frames": frames, "rounds": rounds, "updates": updates, "fault_rng": faults.rng.bit_generator.state,
             "rng": rng_state(), "history": dict(log.history), "level": faults.level})
 
     timer, frames_per_round = Timer(), 2 * n * cfg.steps_per_phase
@@ -216,7 +240,7 @@ def main(cfg: Config) -> dict:
                     batch, context = buffers.sample()
                     losses = loss(batch, context, legs)
                     optimizer.zero_grad()
-                    total_loss(losses).backward()
+                    total_loss(losses, actor=updates >= cfg.actor_warmup_updates).backward()
                     optimizer.step()
                     target_updater.step()
                     updates += 1

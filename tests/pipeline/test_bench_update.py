@@ -1,0 +1,32 @@
+"""The update benchmark's two sides compute the same kind of step; no timing is asserted."""
+
+import pytest
+import torch
+
+from pipeline.agent import AgentConfig
+from pipeline.bench_update import PlainMetaSAC, _data, bench_update
+
+SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))
+
+
+def test_bench_update_reports_both_sides():
+    result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL)
+    assert result["project_ms"] > 0 and result["plain_ms"] > 0
+    assert result["ratio"] == pytest.approx(result["project_ms"] / result["plain_ms"])
+
+
+def test_plain_step_trains_every_network():
+    torch.manual_seed(0)
+    plain = PlainMetaSAC(SMALL)
+    raw, _, ctx, legs = _data(2, 8, 4)
+    loss = plain.loss(raw, ctx, legs)
+    loss.backward()
+    for net in (plain.encoder, plain.recognizer, plain.actor, plain.q1, plain.q2, plain.v):
+        assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in net.parameters())
+    assert all(p.grad is None for p in plain.v_target.parameters())
+    with torch.no_grad():  # V moves (as after an optimizer step); its target follows by tau
+        for p in plain.v.parameters():
+            p.add_(1.0)
+    before = [p.clone() for p in plain.v_target.parameters()]
+    plain.polyak()
+    assert any(not torch.equal(a, b) for a, b in zip(before, plain.v_target.parameters()))

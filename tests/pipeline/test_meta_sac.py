@@ -1,0 +1,102 @@
+"""The meta-SAC loss: gradient routing, target update, buffers that keep tasks apart, adaptation."""
+
+import torch
+from tensordict import TensorDict
+
+from pipeline.adaptation import Adaptive
+from pipeline.agent import Agent, AgentConfig
+from pipeline.buffers import CONTEXT, TaskBuffers, transition_dim
+from pipeline.env import EnvConfig
+from pipeline.faults import parse_stuck
+from pipeline.meta_sac import MetaSACLoss, total_loss
+from pipeline.robots import make_robot
+from pipeline.rollout import run_episodes
+from pipeline.sim import SimConfig
+
+T, B, C = 2, 8, 6
+SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))
+
+
+def _batch(tasks=T, size=B, fill=None):
+    def x(*shape):
+        return torch.full(shape, float(fill)) if fill is not None else torch.randn(*shape)
+    return TensorDict({
+        "observation": x(tasks, size, 37), "observation_actor": x(tasks, size, 37),
+        "action": x(tasks, size, 12).clamp(-0.29, 0.29),
+        "next": {"observation": x(tasks, size, 37), "observation_actor": x(tasks, size, 37),
+                 "reward": x(tasks, size, 1), "done": torch.zeros(tasks, size, 1, dtype=torch.bool),
+                 "terminated": torch.zeros(tasks, size, 1, dtype=torch.bool)}}, [tasks, size])
+
+
+def _loss():
+    torch.manual_seed(0)
+    agent = Agent(SMALL)
+    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                       recognizer=agent.recognizer)
+    return agent, loss
+
+
+def _grads(module):
+    return [p.grad for p in module.parameters()]
+
+
+def test_gradient_routing():
+    agent, loss = _loss()
+    out = loss(_batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1]))
+    out["loss_actor"].backward(retain_graph=True)
+    assert all(g is None or g.abs().sum() == 0 for g in _grads(agent.encoder))  # actor: z detached
+    assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.actor))
+    agent.zero_grad()
+    (out["loss_value"] + out["loss_recognizer"]).backward(retain_graph=True)
+    assert all(g is None or g.abs().sum() == 0 for g in _grads(agent.encoder))
+    agent.zero_grad()
+    out["loss_qvalue"].backward(retain_graph=True)  # the critic trains the encoder (eq. 2)
+    assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.encoder))
+    assert all(g is None or g.abs().sum() == 0 for g in _grads(agent.actor))
+    agent.zero_grad()
+    out["loss_kl"].backward()
+    assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.encoder))
+
+
+def test_update_changes_weights_and_target_follows_slowly():
+    agent, loss = _loss()
+    updater = loss.target_updater(0.5)
+    optim = torch.optim.Adam(loss.parameters(), lr=1e-2)
+    target_before = loss.sac.target_value_network_params.clone()
+    actor_before = [p.clone() for p in agent.actor.parameters()]
+    out = loss(_batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1]))
+    optim.zero_grad()
+    total_loss(out).backward()
+    optim.step()
+    updater.step()
+    assert any(not torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters()))
+    diff = loss.sac.target_value_network_params - target_before
+    assert sum(float(v.abs().sum()) for v in diff.values(True, True)) > 0
+
+
+def test_buffers_keep_tasks_apart():
+    buffers = TaskBuffers(2, capacity=50, context_capacity=10, batch_size=4, context_batch_size=3)
+    buffers.extend(0, _batch(1, 12, fill=0.0)[0])
+    buffers.extend(1, _batch(1, 12, fill=1.0)[0])
+    batch, context = buffers.sample()
+    assert batch.shape == (2, 4) and context.shape == (2, 3, transition_dim())
+    assert (batch[0]["observation"] == 0).all() and (batch[1]["observation"] == 1).all()
+    assert (context[0] == 0).all() and (context[1, :, :37] == 1).all()  # s of (s, a, r, s')
+    buffers.start_round(0)  # emptying C_0 leaves C_1 and both replay buffers alone
+    assert len(buffers.context[0]) == 0 and len(buffers.context[1]) == 10
+    assert len(buffers.replay[0]) == 12 and not buffers.ready(1)
+    assert buffers.context[1].sample()[CONTEXT].shape == (3, transition_dim())
+
+
+def test_adaptation_runs_with_untrained_weights():
+    torch.manual_seed(0)
+    agent = Agent(SMALL)
+    config = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=0.5)
+    faults = [parse_stuck(["FL_knee=1.8"]), parse_stuck(["HR_hip=-1.2"])]
+    controller = Adaptive(agent, adapt_steps=5, true_legs=["FL", "HR"])
+    results = run_episodes(make_robot("a1"), faults, config, controller=controller)
+    for (_, metrics), true in zip(results, ["FL", "HR"]):
+        adaptation = metrics["adaptation"]
+        assert adaptation["true_leg"] == true and adaptation["predicted_leg"] in ("FL", "FR", "HL", "HR")
+        assert adaptation["reference_leg"] != adaptation["predicted_leg"]  # an uninjured leg by belief
+        assert 0.0 <= metrics["MELV"] <= 1.0

@@ -1,0 +1,108 @@
+"""The meta-SAC recipe end to end at the smoke preset: in-process, by subprocess, resumed, seeded."""
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+ROOT = Path(__file__).resolve().parents[2]
+RECIPE = ROOT / "recipes" / "meta_sac.py"
+
+
+def _recipe():
+    spec = importlib.util.spec_from_file_location("meta_sac_recipe", RECIPE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _run(tmp_path, name, *extra):
+    recipe = _recipe()
+    cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--run-name", name, *extra])
+    return recipe.main(cfg)
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    return _run(tmp_path_factory.mktemp("runs"), "smoke")
+
+
+def test_smoke_run_writes_results_plots_and_checkpoint(smoke_run):
+    run = Path(smoke_run["run_dir"])
+    for name in ("config.json", "metrics.csv", "learning_curves.png", "results.json", "fig3_bars.png",
+                 "recognizer_confusion.png", "checkpoints/last.pt"):
+        assert (run / name).is_file(), name
+    results = json.loads((run / "results.json").read_text())
+    records = results["records"]
+    # every train and test task, both cases, both methods
+    assert len(records) == 8 * 2 * 2
+    assert {r["method"] for r in records} == {"Ref-Only", "Ref+MetaRL"}
+    assert {r["split"] for r in records} == {"train", "test"}
+    assert all(0.0 <= r["MELV"] <= 1.0 and 0.0 <= r["MERP"] <= 1.0 for r in records)
+    confusion = results["recognizer"]["confusion"]
+    assert sum(map(sum, confusion)) == 16  # one adaptation per Ref+MetaRL episode
+    assert smoke_run["frames"] == 480 and smoke_run["updates"] > 0
+    header = (run / "metrics.csv").read_text().splitlines()[0].split(",")
+    for name in ("train/loss_qvalue", "train/loss_actor", "task/FL_hip/MELV", "time/collect_s"):
+        assert name in header
+
+
+def test_same_seed_same_first_losses(smoke_run, tmp_path):
+    again = _run(tmp_path, "again")
+    assert again["first_losses"] == pytest.approx(smoke_run["first_losses"], rel=1e-5)
+
+
+def test_resume_continues_the_counters(smoke_run, tmp_path):
+    part = _run(tmp_path, "part", "--total-frames", "240")  # an interrupted run: half the rounds
+    assert part["rounds"] == 3
+    resumed = _run(tmp_path, "resumed", "--resume", str(Path(part["run_dir"]) / "checkpoints/last.pt"))
+    for key in ("frames", "rounds", "updates"):
+        assert resumed[key] == smoke_run[key], key
+
+
+def test_evaluate_and_rollout_from_the_checkpoint(smoke_run, tmp_path):
+    from pipeline import evaluate, rollout
+
+    ckpt = str(Path(smoke_run["run_dir"]) / "checkpoints/last.pt")
+    assert evaluate.main(["--checkpoint", ckpt, "--seeds", "0", "--out", str(tmp_path / "eval")]) == 0
+    assert (tmp_path / "eval" / "results.json").is_file()
+    out = tmp_path / "roll"
+    assert rollout.main(["--policy", ckpt, "--stuck", "HL_knee=2.1", "--seconds", "1.5",
+                         "--out", str(out)]) == 0
+    adaptation = json.loads((out / "metrics.json").read_text())["adaptation"]
+    assert adaptation["true_leg"] == "HL" and adaptation["predicted_leg"] in ("FL", "FR", "HL", "HR")
+
+
+def test_recipe_by_subprocess(tmp_path):
+    proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path),
+                           "--run-name", "sub", "--logger", "csv"], capture_output=True, text=True,
+                          timeout=600, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "test: Ref+MetaRL vs Ref-Only MELV" in proc.stdout
+    assert (tmp_path / "sub" / "results.json").is_file()
+
+
+@pytest.mark.parametrize("content,problem", [
+    (b"\x80\x02garbage", "truncated or not a torch checkpoint"),
+    (None, "not a meta-SAC checkpoint"),
+])
+def test_bad_checkpoint_is_one_clear_line(tmp_path, content, problem):
+    path = tmp_path / "bad.pt"
+    if content is None:
+        torch.save({"hello": 1}, path)
+    else:
+        path.write_bytes(content)
+    proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path),
+                           "--resume", str(path)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and problem in proc.stderr, proc.stderr
+
+
+def test_unknown_preset_is_one_clear_line(tmp_path):
+    proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "huge"], capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
+    assert proc.returncode == 2 and "unknown preset 'huge'; valid choices: smoke, quick, paper" in proc.stderr
