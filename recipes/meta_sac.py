@@ -212,7 +212,8 @@ def main(cfg: Config) -> dict:
             "config": dataclasses.asdict(cfg), "run_name": name, "agent": agent.state_dict(),
             "loss": loss.state_dict(), "optimizer": optimizer.state_dict(),
             "buffers": buffers.state_dict(), "frames": frames, "rounds": rounds, "updates": updates,
-            "fault_rng": faults.rng.bit_generator.state, "rng": rng_state(), "history": dict(log.history), "level": faults.level})
+            "fault_rng": faults.rng.bit_generator.state, "rng": rng_state(),
+            "history": dict(log.history), "level": faults.level})
 
     timer, frames_per_round = Timer(), 2 * n * cfg.steps_per_phase
     total_rounds = -(-cfg.total_frames // frames_per_round)
