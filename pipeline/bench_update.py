@@ -165,12 +165,14 @@ def bench_loop(rounds: int) -> dict:
     """The quick preset's loop for a few rounds (updates on): env steps/s, overall and collecting."""
     import importlib.util
     import os
+    import sys
     import tempfile
 
     path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "recipes",
                         "meta_sac.py")
     spec = importlib.util.spec_from_file_location("meta_sac_recipe", path)
     recipe = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = recipe  # dataclasses look their module up there
     spec.loader.exec_module(recipe)
     per_round = 2 * 4 * recipe.Config.steps_per_phase
     with tempfile.TemporaryDirectory() as tmp:

@@ -81,6 +81,7 @@ class MetaSACLoss(nn.Module):
                                  target_entropy=action_dim * (math.log(action_bound) - 1.0),
                                  delay_actor=False, delay_qvalue=False, delay_value=True)
         self.sac.make_value_estimator(gamma=gamma)
+        _ = self.sac.target_entropy  # registered lazily by TorchRL; now, so checkpoints load strictly
 
     def target_updater(self, tau: float) -> SoftUpdate:
         return SoftUpdate(self.sac, tau=tau)

@@ -7,7 +7,10 @@ held by a stiff position motor at its angle and ignores its command.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +50,21 @@ class SimConfig:
         return self.action_repeat / self.sim_hz
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """PyBullet's C code prints a line (``argv[0]=``) on every connect; keep it off the console."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+
+
 class QuadrupedSim:
     """A robot on the ground; ``reset`` then ``step(q_cmd)`` returns numpy arrays by key."""
 
@@ -66,7 +84,8 @@ class QuadrupedSim:
     def _build(self) -> None:
         """A fresh PyBullet world with the ground and the robot."""
         config = self.config
-        self.p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        with _quiet_stdout():
+            self.p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         cid = self.p._client
         self._get_joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
         self._set_motors = functools.partial(pybullet.setJointMotorControlArray, physicsClientId=cid)

@@ -16,6 +16,7 @@ RECIPE = ROOT / "recipes" / "meta_sac.py"
 def _recipe():
     spec = importlib.util.spec_from_file_location("meta_sac_recipe", RECIPE)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
     return module
 
