@@ -69,11 +69,20 @@ class TaskBuffers:
         return batch, context
 
     def state_dict(self) -> dict:
-        return {"replay": [b.state_dict() for b in self.replay],
-                "context": [c.state_dict() for c in self.context]}
+        """Only the filled part of each storage and its write cursor: TorchRL's own state
+        dict holds the whole preallocated capacity (4 GB for four 1e6 buffers)."""
+        return {"replay": [_filled(b) for b in self.replay], "context": [_filled(c) for c in self.context]}
 
     def load_state_dict(self, state: dict) -> None:
-        for b, s in zip(self.replay, state["replay"]):
-            b.load_state_dict(s)
-        for c, s in zip(self.context, state["context"]):
-            c.load_state_dict(s)
+        for buffers, saved in ((self.replay, state["replay"]), (self.context, state["context"])):
+            for b, s in zip(buffers, saved):
+                b.empty()
+                if s["data"] is not None:
+                    b.extend(s["data"])
+                b._writer._cursor = s["cursor"]
+
+
+def _filled(buffer: ReplayBuffer) -> dict:
+    n = len(buffer)
+    data = buffer.storage[:n].clone() if n else None
+    return {"data": data, "cursor": int(buffer._writer._cursor)}

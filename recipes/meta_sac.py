@@ -80,7 +80,8 @@ class Config:
     """Actor/critic samples per task and gradient step (Table II: 256)."""
     context_batch_size: int = 64
     """Context transitions per task for z (Table II: 64)."""
-    buffer_size: int = 1_000_000
+    buffer_size: int = 100_000
+    """Per task (Table II: 1e6; the quick preset never fills 1e5)."""
     context_capacity: int = 400
     lr: float = 3e-4
     """Learning rate of the critics, V, encoder, recognizer and alpha (Table II)."""
@@ -125,7 +126,8 @@ PRESETS = {
                   critic_hidden=(32,), adapt_steps=10, eval_seeds=(0,), eval_seconds=1.0,
                   episode_seconds=2.0, checkpoint_every=2, logger="none"),
     "quick": {},
-    "paper": dict(total_frames=2_000_000, updates_per_round=400, warmup_frames=20_000, batch_size=256,
+    "paper": dict(total_frames=2_000_000, buffer_size=1_000_000, updates_per_round=400,
+                  warmup_frames=20_000, batch_size=256,
                   actor_warmup_updates=10_000, actor_lr=3e-4,
                   actor_hidden=(300, 300, 300), critic_hidden=(300, 300, 300), checkpoint_every=10),
 }

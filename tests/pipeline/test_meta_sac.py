@@ -100,3 +100,17 @@ def test_adaptation_runs_with_untrained_weights():
         assert adaptation["true_leg"] == true and adaptation["predicted_leg"] in ("FL", "FR", "HL", "HR")
         assert adaptation["reference_leg"] != adaptation["predicted_leg"]  # an uninjured leg by belief
         assert 0.0 <= metrics["MELV"] <= 1.0
+
+
+def test_buffer_state_round_trip_keeps_data_and_cursor():
+    buffers = TaskBuffers(2, capacity=10, context_capacity=5, batch_size=4, context_batch_size=2)
+    buffers.extend(0, _batch(1, 12, fill=0.0)[0])  # wraps around: 12 into 10
+    buffers.extend(1, _batch(1, 3, fill=1.0)[0])
+    state = buffers.state_dict()
+    assert state["replay"][0]["data"].shape == (10,)  # the filled part only, not the capacity
+    restored = TaskBuffers(2, capacity=10, context_capacity=5, batch_size=4, context_batch_size=2)
+    restored.load_state_dict(state)
+    assert [len(b) for b in restored.replay] == [10, 3] and [len(c) for c in restored.context] == [5, 3]
+    assert restored.replay[0]._writer._cursor == buffers.replay[0]._writer._cursor == 2
+    kept, original = restored.replay[1].storage[:3], buffers.replay[1].storage[:3]
+    assert torch.equal(kept["observation"], original["observation"])
