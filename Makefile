@@ -1,5 +1,5 @@
 # make test: create .venv, install the project with its test extras, run ruff and pytest.
-# make train: the current end-to-end run (see README).
+# make train: meta-SAC at the quick preset (recipes/meta_sac.py), results in runs/<run>/.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -19,13 +19,15 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 train: $(STAMP)
-	$(PY) -m pipeline.rollout --policy ref-only --seconds 10 --out runs/ref-only
+	$(PY) recipes/meta_sac.py --preset quick
 
 lint: $(STAMP)
 	$(PY) -m ruff check pipeline modules transforms recipes tests
 
 bench: $(STAMP)
+	mkdir -p runs
 	$(PY) -m pipeline.bench env --json runs/bench-env.json
+	$(PY) -m pipeline.bench update --json runs/bench-update.json
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
