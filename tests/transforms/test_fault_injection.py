@@ -11,7 +11,6 @@ from torchrl.envs.utils import step_mdp
 from pipeline import keys
 from pipeline.env import EnvConfig
 from pipeline.faults import FORWARD_TASKS, FaultError, curriculum_range, parse_stuck
-from pipeline.make_env import make_env
 from pipeline.robots import JOINT_NAMES, make_robot
 from pipeline.sim import SimConfig
 from transforms import FaultInjection
@@ -23,18 +22,9 @@ TASKS = ("FL_hip", ("FR_knee", "HL_ab"), "HR_knee")
 
 
 @pytest.fixture
-def build():
-    """make_env with the a1 and short episodes; every env built is closed afterwards."""
-    envs = []
-
-    def _build(config: EnvConfig = SHORT, **kwargs):
-        env = make_env(ROBOT, config, **kwargs)
-        envs.append(env)
-        return env
-
-    yield _build
-    for env in envs:
-        env.close()
+def build(env_factory):
+    """make_env with the a1 and short episodes (tests/transforms/conftest.py)."""
+    return env_factory
 
 
 def injection(env) -> FaultInjection:

@@ -11,7 +11,7 @@ from pipeline import keys
 from pipeline.env import EnvConfig
 from pipeline.faults import parse_stuck
 from pipeline.gait import ReferenceGait
-from pipeline.make_env import make_env, make_gait
+from pipeline.make_env import make_gait
 from pipeline.robots import make_robot
 from pipeline.sim import SimConfig
 from transforms import RAGResidual
@@ -25,18 +25,9 @@ STUCK = torch.from_numpy(FAULT.mask)
 
 
 @pytest.fixture
-def build():
-    """make_env with the a1, a fixed FL_knee fault and short episodes; closed afterwards."""
-    envs = []
-
-    def _build(**kwargs):
-        env = make_env(ROBOT, SHORT, **{"fault": FAULT, **kwargs})
-        envs.append(env)
-        return env
-
-    yield _build
-    for env in envs:
-        env.close()
+def build(env_factory):
+    """make_env with the a1, a fixed FL_knee fault and short episodes."""
+    return lambda **kwargs: env_factory(SHORT, **{"fault": FAULT, **kwargs})
 
 
 def residual(env) -> RAGResidual:
