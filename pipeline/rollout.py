@@ -222,12 +222,13 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed,
                                 controller=controller)
-    metrics.update({"policy": args.policy, "robot": robot.name, "stuck": fault.as_dict(),
+    policy_name = args.policy if args.policy in POLICIES else "ref+metarl"
+    if controller is not None:
+        metrics["checkpoint"] = args.policy
+    metrics.update({"policy": policy_name, "robot": robot.name, "stuck": fault.as_dict(),
                     "speed": config.speed, "heading": config.heading, "terrain": config.sim.terrain,
                     "seed": args.seed, "sim": dataclasses.asdict(config.sim)})
     stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
-    policy_name = args.policy if args.policy in POLICIES else "ref+metarl"
-    metrics["policy"] = policy_name
     title = f"{policy_name} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
     write_outputs(args.out, data, metrics, title)
     dx, dy = metrics["distance"]
