@@ -103,7 +103,10 @@ class Config:
     recognizer_hidden: tuple[int, ...] = (200, 200, 200)
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (256, 256)
-    residual_bound: float = 0.3
+    residual_bound: float = 0.15
+    """Largest residual per joint (rad; the paper gives none). Chosen on the training reward:
+    with 0.3 the reward per step fell from +0.3 (the RAG alone) to -0.4 once the actor moved
+    and was still -0.08 after 80k frames; with 0.15 it rose to about +0.7 by 115k frames."""
     adapt_steps: int = 50
     """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
     eval_seeds: tuple[int, ...] = (0, 1, 2)
