@@ -121,12 +121,13 @@ def plot_confusion(recognizer: dict, path: str) -> None:
 def plot_learning_curves(history: dict, task_names: list[str], path: str, title: str) -> None:
     """Fig. 4 style: reward per step and MELV per task over training frames."""
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
-    for name in task_names:
+    for i, name in enumerate(task_names):
         for ax, key in zip(axes, ("reward_per_step", "MELV")):
             series = history.get(f"task/{name}/{key}", [])
             if series:
-                steps, values = zip(*series)
-                ax.plot(steps, values, label=name)
+                steps, values = (np.asarray(v) for v in zip(*series))
+                ax.plot(steps, values, color=f"C{i}", alpha=0.2, lw=0.8)
+                ax.plot(steps, _moving_average(values, 15), color=f"C{i}", label=f"{name} (15-round mean)")
     axes[0].set_ylabel("reward per control step (Table I weights)")
     axes[1].set_ylabel("MELV per step (mean r1, 0..1)")
     for ax in axes:
@@ -137,3 +138,11 @@ def plot_learning_curves(history: dict, task_names: list[str], path: str, title:
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` points (shorter at the start)."""
+    cumsum = np.cumsum(np.insert(values, 0, 0.0))
+    idx = np.arange(1, len(values) + 1)
+    lo = np.maximum(idx - window, 0)
+    return (cumsum[idx] - cumsum[lo]) / (idx - lo)
