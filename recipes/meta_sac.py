@@ -65,8 +65,8 @@ class Config:
     speed: float = 0.5
     """Target speed (m/s)."""
     episode_seconds: float = 10.0
-    total_frames: int = 80_000
-    """Environment steps over all robots."""
+    total_frames: int = 160_000
+    """Environment steps over all robots (at 80k the quick preset does not yet beat Ref-Only)."""
     steps_per_phase: int = 50
     """Per robot and round: steps with z from the prior, then as many with the posterior z."""
     updates_per_round: int = 40
