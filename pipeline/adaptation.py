@@ -11,8 +11,9 @@ from __future__ import annotations
 import torch
 
 from pipeline import keys
-from pipeline.agent import Agent, reference_leg_avoiding
+from pipeline.agent import Agent
 from pipeline.buffers import context_vector
+from pipeline.faults import reference_leg_avoiding
 
 Z = "z"
 
@@ -55,7 +56,7 @@ class Adaptive:
         self.predicted = [self.agent.injured_leg(z) for z in loc]
         if self.switch_reference:
             for i, leg in enumerate(self.predicted):
-                self.rag.set_reference_leg(reference_leg_avoiding(leg), index=i)
+                self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
 
     def summary(self) -> list[dict]:
         legs = self.rag.reference_legs

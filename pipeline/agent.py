@@ -11,7 +11,6 @@ from modules import ContextEncoder, Recognizer, make_actor, make_qvalue, make_va
 from modules.actor import DeterministicActor
 from pipeline import keys
 from pipeline.buffers import transition_dim
-from pipeline.faults import Fault, uninjured_reference_leg
 from pipeline.robots import LEGS
 
 
@@ -56,7 +55,3 @@ class Agent(nn.Module):
     def injured_leg(self, z: torch.Tensor) -> str:
         return LEGS[int(self.recognizer(z).argmax(-1))]
 
-
-def reference_leg_avoiding(leg: str) -> str:
-    """An uninjured reference leg when ``leg`` is believed injured (selection module)."""
-    return uninjured_reference_leg(Fault((f"{leg}_knee",), (0.0,)))

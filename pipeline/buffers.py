@@ -64,9 +64,11 @@ class TaskBuffers:
 
     def sample(self) -> tuple[TensorDictBase, torch.Tensor]:
         """A stacked RL batch [tasks, B] and a context batch [tasks, C, transition_dim]."""
-        batch = torch.stack([b.sample() for b in self.replay])
-        context = torch.stack([c.sample()[CONTEXT] for c in self.context])
-        return batch, context
+        return torch.stack([b.sample() for b in self.replay]), self.sample_context()
+
+    def sample_context(self) -> torch.Tensor:
+        """A context batch per task [tasks, C, transition_dim], for z."""
+        return torch.stack([c.sample()[CONTEXT] for c in self.context])
 
     def state_dict(self) -> dict:
         """Only the filled part of each storage and its write cursor: TorchRL's own state

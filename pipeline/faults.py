@@ -132,7 +132,12 @@ def case_fault(joints: tuple[str, ...], case: str) -> Fault:
     return make_fault({j: CASES[case][joint_kind(j)] for j in joints})
 
 
+def reference_leg_avoiding(hurt, preferred: tuple[str, ...] = LEGS) -> str:
+    """The first leg in ``preferred`` not in ``hurt`` (the first preferred if every leg is)."""
+    hurt = set(hurt)
+    return next((leg for leg in preferred if leg not in hurt), preferred[0])
+
+
 def uninjured_reference_leg(fault: Fault, preferred: tuple[str, ...] = LEGS) -> str:
     """The first leg in ``preferred`` without a stuck joint (FL if every leg is hurt)."""
-    hurt = set(fault.injured_legs)
-    return next((leg for leg in preferred if leg not in hurt), preferred[0])
+    return reference_leg_avoiding(fault.injured_legs, preferred)

@@ -253,10 +253,6 @@ class QuadrupedSim:
                     "fell": bool(fell or unstable), "_body_contacts": len(others)})
         return out
 
-    def observation(self, state: dict[str, np.ndarray]) -> np.ndarray:
-        """The 37-dim state vector, concatenated in ``keys.STATE_LAYOUT`` order."""
-        return np.concatenate([state[k] for k, _ in keys.STATE_LAYOUT])
-
     def close(self) -> None:
         try:
             self.p.disconnect()

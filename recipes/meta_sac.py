@@ -30,7 +30,7 @@ from pipeline.buffers import TaskBuffers  # noqa: E402
 from pipeline.cli import BAD_INPUT, CliError, fail  # noqa: E402
 from pipeline.env import EnvConfig  # noqa: E402
 from pipeline.evaluate import evaluate, format_table, relative_gain, write_results  # noqa: E402
-from pipeline.faults import Fault, level_for_progress, uninjured_reference_leg  # noqa: E402
+from pipeline.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
 from pipeline.make_env import make_env  # noqa: E402
 from pipeline.meta_sac import MetaSACLoss, total_loss  # noqa: E402
 from pipeline.plots import plot_learning_curves  # noqa: E402
@@ -175,7 +175,7 @@ def main(cfg: Config) -> dict:
     # Env: robot i always runs training task i, with an uninjured reference leg (known in training).
     heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
     env_cfg = EnvConfig(episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading)
-    ref_legs = [uninjured_reference_leg(Fault((t,), (0.0,))) for t in tasks]
+    ref_legs = [reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
     env = make_env(robot, env_cfg, tasks=tasks, per_env=True, level=0, num_envs=n,
                    residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
     faults = env.transform[0]
@@ -232,7 +232,7 @@ def main(cfg: Config) -> dict:
             z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
             store_round(next(batches), buffers)
             with torch.no_grad():
-                context = torch.stack([c.sample()["context"] for c in buffers.context])
+                context = buffers.sample_context()
                 loc, var = agent.posterior(context)
             z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
             data = next(batches)
