@@ -114,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
                      help="robots per env (each value measured in the same run)")
     env.add_argument("--json", default=None, help="also write the figures to this file")
     upd = sub.add_parser("update", help="one meta-SAC gradient step: project vs plain torch")
-    upd.add_argument("--steps", type=int, default=20, help="gradient steps per round")
-    upd.add_argument("--rounds", type=int, default=3)
+    upd.add_argument("--steps", type=int, default=10, help="gradient steps per round")
+    upd.add_argument("--rounds", type=int, default=10,
+                     help="interleaved rounds; each side keeps its best (the host is shared and noisy)")
     upd.add_argument("--batch-size", type=int, default=256)
     upd.add_argument("--context-batch-size", type=int, default=64)
     upd.add_argument("--loop-rounds", type=int, default=6,

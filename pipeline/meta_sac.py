@@ -3,8 +3,11 @@
 Where TorchRL's defaults differ from the paper, and what this module does:
 
 * Batch split across Q nets. ``SACLoss`` (v1, with a value net) trains each Q net
-  on half the batch. The paper regresses both on the whole batch, so the batch
-  is passed twice (``torch.cat([b, b])``): each Q net sees every sample.
+  on half the batch. The paper regresses both on the whole batch, so
+  ``qvalue_v1_loss`` is overridden: the target V is computed once and both Q nets
+  (one vmapped call) regress on every sample. (Passing the batch twice,
+  ``torch.cat([b, b])``, gives the same loss but evaluates the target V twice: it
+  cost 16 % of an update.)
 * Loss function. TorchRL defaults to smooth-L1; the paper's eqs. (3) and (5) are
   squared errors: ``loss_function="l2"``. Eq. (3)'s printed ``min`` inside the
   square is read as the usual per-network regression.
@@ -21,7 +24,10 @@ Where TorchRL's defaults differ from the paper, and what this module does:
   (eq. 4), updated by ``SoftUpdate``.
 * Gradient routing. The encoder learns from the critic loss and beta KL (eq. 2):
   the Q loss reads ``z`` with its graph, while the actor and V losses (eqs. 5, 7)
-  and the recognizer (eq. 17) read ``z`` detached.
+  read ``z`` detached. The recognizer (eq. 17) reads ``z`` detached too, as the
+  paper trains it on "the context encoder, which has been previously trained",
+  unless ``recognizer_trains_encoder``: then eq. (17)'s gradient also reaches the
+  encoder (a deviation; see the README's paper decisions for why).
 """
 
 from __future__ import annotations
@@ -42,6 +48,24 @@ Z = "z"
 
 
 class _PaperSACLoss(SACLoss):
+    gamma = 0.99
+
+    def qvalue_v1_loss(self, tensordict: TensorDictBase):
+        # The TD(0) target of eq. (4) by hand: TorchRL's value estimator runs V on s
+        # and s' (it is built for advantages), twice the work where only V_target(s') counts.
+        nxt = tensordict.get("next")
+        with torch.no_grad(), self.target_value_network_params.to_module(
+                self.value_network, preserve_module_state=False):
+            v_next = self.value_network(nxt.select(*self.value_network.in_keys).copy())
+        v_next = v_next.get(self.tensor_keys.value).squeeze(-1)
+        done = nxt.get(self.tensor_keys.terminated).squeeze(-1)
+        target = nxt.get(self.tensor_keys.reward).squeeze(-1) + self.gamma * (~done) * v_next
+        td_q = tensordict.select(*self.qvalue_network.in_keys, strict=False)
+        td_q = self._vmap_qnetworkN0(td_q, self.qvalue_network_params)  # [num_q, B]: both on all of B
+        pred = td_q.get(self.tensor_keys.state_action_value).squeeze(-1)
+        loss = distance_loss(pred, target.expand_as(pred), loss_function=self.loss_function).mean()
+        return loss, {"td_error": (pred - target).pow(2).detach()}
+
     def value_loss(self, tensordict: TensorDictBase):
         # TorchRL keeps only V's inputs here, but our actor reads its own (noisy)
         # observation, so the actor's inputs are kept too. Otherwise as in TorchRL.
@@ -71,16 +95,19 @@ class MetaSACLoss(nn.Module):
 
     def __init__(self, *, actor, qvalue, value, encoder, recognizer, gamma: float = 0.99,
                  kl_weight: float = 0.1, alpha_init: float = 1.0, fixed_alpha: bool = False,
-                 action_dim: int = 12, action_bound: float = 0.3, reward_scale: float = 1.0):
+                 action_dim: int = 12, action_bound: float = 0.3, reward_scale: float = 1.0,
+                 recognizer_trains_encoder: bool = False):
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
+        self.recognizer_trains_encoder = recognizer_trains_encoder
         self.kl_weight, self.reward_scale = kl_weight, reward_scale
         self.sac = _PaperSACLoss(actor_network=actor, qvalue_network=qvalue, value_network=value,
                                  num_qvalue_nets=2, loss_function="l2", alpha_init=alpha_init,
                                  fixed_alpha=fixed_alpha,
                                  target_entropy=action_dim * (math.log(action_bound) - 1.0),
-                                 delay_actor=False, delay_qvalue=False, delay_value=True)
-        self.sac.make_value_estimator(gamma=gamma)
+                                 delay_actor=False, delay_qvalue=False, delay_value=True,
+                                 deactivate_vmap=True)
+        self.sac.gamma = gamma
         _ = self.sac.target_entropy  # registered lazily by TorchRL; now, so checkpoints load strictly
 
     def target_updater(self, tau: float) -> SoftUpdate:
@@ -105,11 +132,11 @@ class MetaSACLoss(nn.Module):
             td.set(Z, value)
             td.set(("next", Z), z_rows.detach())
 
-        loss_q, _ = self.sac.qvalue_v1_loss(torch.cat([flat, flat]))  # each Q on the full batch
+        loss_q, _ = self.sac.qvalue_v1_loss(flat)
         loss_actor, meta = self.sac.actor_loss(detached)
         loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
         loss_value, _ = self.sac.value_loss(detached)
-        logits = self.recognizer(z.detach())
+        logits = self.recognizer(z if self.recognizer_trains_encoder else z.detach())
         loss_recog = nn.functional.cross_entropy(logits, legs)
         return TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,

@@ -92,6 +92,9 @@ class Config:
     tau: float = 5e-3
     kl_weight: float = 0.1
     """beta of eq. (2)."""
+    recognizer_trains_encoder: bool = False
+    """Let eq. (17)'s cross-entropy train the encoder too (the paper trains the recognizer
+    on the encoder as the critic left it)."""
     reward_scale: float = 1.0
     alpha_init: float = 1e-3
     """Initial entropy weight (learned). With 0.1 the entropy bonus outweighed the reward's
@@ -186,7 +189,8 @@ def main(cfg: Config) -> dict:
     loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
                        recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
                        alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
-                       action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale)
+                       action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale,
+                       recognizer_trains_encoder=cfg.recognizer_trains_encoder)
     target_updater = loss.target_updater(cfg.tau)
     actor_ids = {id(p) for p in agent.actor.parameters()}
     optimizer = torch.optim.Adam([

@@ -114,3 +114,25 @@ def test_buffer_state_round_trip_keeps_data_and_cursor():
     assert restored.replay[0]._writer._cursor == buffers.replay[0]._writer._cursor == 2
     kept, original = restored.replay[1].storage[:3], buffers.replay[1].storage[:3]
     assert torch.equal(kept["observation"], original["observation"])
+
+
+def test_q_loss_is_eq4_with_both_nets_on_the_whole_batch():
+    agent, loss = _loss()
+    batch = _batch(1, B)[0]
+    batch["next", "terminated"][:2] = True  # V_target(s') must not count after a fall
+    z = torch.randn(B, SMALL.latent_dim)
+    batch.set("z", z)
+    batch.set(("next", "z"), z)
+    got, _ = loss.sac.qvalue_v1_loss(batch)
+    with torch.no_grad():
+        with loss.sac.target_value_network_params.to_module(agent.value):
+            v_next = agent.value.module(batch["next", "observation"], z).squeeze(-1)
+        alive = (~batch["next", "terminated"]).squeeze(-1).float()
+        target = batch["next", "reward"].squeeze(-1) + loss.sac.gamma * alive * v_next
+        errors = []
+        for i in range(2):  # the twin Q nets, each regressed on all B samples
+            with loss.sac.qvalue_network_params[i].to_module(agent.qvalue):
+                q = agent.qvalue.module(batch["observation"], batch["action"], z).squeeze(-1)
+            errors.append((q - target).pow(2).mean())
+    assert torch.allclose(got, sum(errors) / 2, atol=1e-6)
+    assert not torch.allclose(errors[0], errors[1])  # two different nets, not one counted twice
