@@ -2,7 +2,8 @@
 
 import gymnasium as _gym
 
-from pipeline.gym_env import ENV_ID as _ENV_ID
+ENV_ID = "MotorStuckQuadruped-v0"
+"""The gymnasium id; registered by name so that importing ``pipeline`` pulls in no torch."""
 
-if _ENV_ID not in _gym.registry:
-    _gym.register(id=_ENV_ID, entry_point="pipeline.gym_env:MotorStuckQuadrupedEnv")
+if ENV_ID not in _gym.registry:
+    _gym.register(id=ENV_ID, entry_point="pipeline.gym_env:MotorStuckQuadrupedEnv")

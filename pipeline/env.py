@@ -13,8 +13,6 @@ without one an env keeps its previous fault (none at first).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -22,9 +20,10 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from pipeline import keys
+from pipeline.env_config import EnvConfig  # noqa: F401  (re-exported: its old home)
 from pipeline.faults import Fault
 from pipeline.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
-from pipeline.sim import QuadrupedSim, SimConfig
+from pipeline.sim import QuadrupedSim
 
 # Float entries the env emits every step, with their sizes; the first ones are the
 # 37-dim state, so ``observation`` is a view of the same buffer.
@@ -35,26 +34,6 @@ _FLOAT_ENTRIES = keys.STATE_LAYOUT + (
     (keys.REWARD, 1),
 )
 _FLAGS = (keys.UNSTABLE, "terminated", "truncated", "done")
-
-
-@dataclass(frozen=True)
-class EnvConfig:
-    """What a run asks of the simulated world."""
-
-    sim: SimConfig = field(default_factory=SimConfig)
-    episode_seconds: float = 10.0
-    speed: float = 0.5
-    """Target speed v_d (m/s)."""
-    heading: float = 0.0
-    """Target direction rho relative to the start heading (rad), eqs. (14)-(15)."""
-
-    @property
-    def max_steps(self) -> int:
-        return int(round(self.episode_seconds / self.sim.control_dt))
-
-    @property
-    def target_vel(self) -> np.ndarray:
-        return self.speed * np.array([np.cos(self.heading), np.sin(self.heading)])
 
 
 def fault_from_tensors(mask: torch.Tensor, angle: torch.Tensor) -> Fault:

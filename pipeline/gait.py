@@ -18,6 +18,7 @@ ambiguous (see README, "Paper decisions"):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from math import comb
 
@@ -61,14 +62,13 @@ class GaitParams:
 
 def half_span(speed: float, params: GaitParams) -> float:
     """L_span from T_st = 2 L_span / v_d, capped at ``params.max_span``."""
-    return float(np.clip(abs(speed) * params.stance_time / 2.0, 0.0, params.max_span)) * np.sign(
-        speed if speed != 0 else 1.0
-    )
+    span = min(max(abs(speed) * params.stance_time / 2.0, 0.0), params.max_span)
+    return -span if speed < 0 else span
 
 
 def elapsed_time(t: float, t_touchdown: float, stride_time: float) -> float:
     """Eq. (10): time since the reference leg's touch-down, clipped to [0, T_stride]."""
-    return float(np.clip(t - t_touchdown, 0.0, stride_time))
+    return min(max(float(t - t_touchdown), 0.0), stride_time)  # np.clip costs ~5 us on a scalar
 
 
 def leg_clocks(elapsed: float, ref_leg: str, params: GaitParams) -> np.ndarray:
@@ -88,26 +88,45 @@ def leg_phase(tau: np.ndarray, params: GaitParams) -> tuple[np.ndarray, np.ndarr
     return s, stance
 
 
-def bezier(points: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Sum_k c_k B_k^n(s) with Bernstein polynomials of degree n = len(points) - 1."""
-    n = len(points) - 1
-    s = np.asarray(s, dtype=np.float64)[..., None]
+@functools.cache
+def _bernstein(n: int) -> tuple[np.ndarray, np.ndarray]:
     k = np.arange(n + 1)
-    basis = np.array([comb(n, i) for i in k]) * s**k * (1.0 - s) ** (n - k)
-    return basis @ np.asarray(points, dtype=np.float64)
+    return k, np.array([comb(n, i) for i in k], dtype=np.float64)
+
+
+def bezier(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Sum_k c_k B_k^n(s) with Bernstein polynomials of degree n = len(points) - 1.
+
+    ``points`` may be (n + 1,) or (n + 1, m) for m curves evaluated at once.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    k, binom = _bernstein(len(points) - 1)
+    s = np.asarray(s, dtype=np.float64)[..., None]
+    return (binom * s**k * (1.0 - s) ** k[::-1]) @ points
+
+
+@functools.cache
+def _swing_points(params: GaitParams) -> np.ndarray:
+    """(n + 1, 2) control points of the swing: along-track (x L_span), height (x swing_height)."""
+    return np.stack([np.asarray(params.bezier_xy, dtype=np.float64),
+                     params.swing_height * np.asarray(params.bezier_z, dtype=np.float64)], axis=-1)
 
 
 def foot_offsets(s: np.ndarray, stance: np.ndarray, span: float, heading: float,
                  params: GaitParams) -> np.ndarray:
     """Eqs. (14)-(15): (4, 3) foot offsets from each leg's nominal stance point."""
-    swing_track = span * bezier(np.array(params.bezier_xy), np.clip(s, 0.0, 1.0))
-    swing_z = params.swing_height * bezier(np.array(params.bezier_z), np.clip(s, 0.0, 1.0))
-    stance_track = span * (1.0 - 2.0 * (np.clip(s, 1.0, 2.0) - 1.0))
+    # np.minimum/np.maximum, not np.clip: this runs every 50 Hz step and clip's overhead
+    # on four numbers was a third of the RAG's time.
+    swing = bezier(_swing_points(params), np.minimum(np.maximum(s, 0.0), 1.0))  # (4, 2)
+    stance_track = span * (1.0 - 2.0 * (np.minimum(np.maximum(s, 1.0), 2.0) - 1.0))
     denom = 2.0 * abs(span) if span != 0 else 1.0
     stance_z = -params.stance_depth * np.cos(np.pi / denom * stance_track)
-    track = np.where(stance, stance_track, swing_track)
-    z = np.where(stance, stance_z, swing_z)
-    return np.stack([track * np.cos(heading), track * np.sin(heading), z], axis=-1)
+    track = np.where(stance, stance_track, span * swing[:, 0])
+    out = np.empty((len(track), 3))
+    out[:, 0] = track * np.cos(heading)
+    out[:, 1] = track * np.sin(heading)
+    out[:, 2] = np.where(stance, stance_z, swing[:, 1])
+    return out
 
 
 def forward_kinematics(q: np.ndarray, robot: RobotSpec) -> np.ndarray:
@@ -138,7 +157,7 @@ def inverse_kinematics(p: np.ndarray, robot: RobotSpec) -> np.ndarray:
     zs = -np.sqrt(r2)
     ab = np.arctan2(zs, d) - np.arctan2(z, y)
     ab = (ab + np.pi) % (2.0 * np.pi) - np.pi
-    cos_knee = np.clip((x**2 + zs**2 - l1**2 - l2**2) / (2.0 * l1 * l2), -1.0, 1.0)
+    cos_knee = np.minimum(np.maximum((x**2 + zs**2 - l1**2 - l2**2) / (2.0 * l1 * l2), -1.0), 1.0)
     knee = np.arccos(cos_knee)
     hip = np.arctan2(x, -zs) - np.arctan2(l2 * np.sin(knee), l1 + l2 * np.cos(knee))
     return np.stack([ab, hip, knee], axis=-1).reshape(12)

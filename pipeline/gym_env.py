@@ -15,14 +15,11 @@ from collections.abc import Mapping, Sequence
 import gymnasium as gym
 import numpy as np
 
-from pipeline import keys
-from pipeline.env import EnvConfig
+from pipeline import ENV_ID, keys  # noqa: F401  (ENV_ID re-exported)
+from pipeline.env_config import EnvConfig, make_gait
 from pipeline.faults import make_fault, sample_angle
-from pipeline.make_env import make_gait
 from pipeline.robots import make_robot
 from pipeline.sim import QuadrupedSim, SimConfig
-
-ENV_ID = "MotorStuckQuadruped-v0"
 
 
 class MotorStuckQuadrupedEnv(gym.Env):

@@ -10,16 +10,11 @@ from collections.abc import Sequence
 from torchrl.envs import Compose, TransformedEnv
 
 from pipeline.env import EnvConfig, QuadrupedEnv
+from pipeline.env_config import make_gait
 from pipeline.faults import Fault
-from pipeline.gait import GaitParams, ReferenceGait
+from pipeline.gait import GaitParams
 from pipeline.robots import RobotSpec
 from transforms import FaultInjection, ObservationNoise, RAGResidual
-
-
-def make_gait(robot: RobotSpec, config: EnvConfig, params: GaitParams | None = None,
-              ref_leg: str = "FL") -> ReferenceGait:
-    return ReferenceGait(robot, params, control_dt=config.sim.control_dt, speed=config.speed,
-                         heading=config.heading, ref_leg=ref_leg)
 
 
 def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,

@@ -12,10 +12,8 @@ files are written to temporary names and renamed, so none is ever half-written.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
-import tempfile
 
 import numpy as np
 import torch
@@ -24,10 +22,9 @@ from torchrl.envs.utils import step_mdp
 from pipeline import keys
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, finite_float
 from pipeline.env import EnvConfig
+from pipeline.episode import STEP_ARRAYS, episode_record, write_outputs
 from pipeline.faults import Fault, parse_stuck
 from pipeline.make_env import make_env
-from pipeline.plots import plot_rollout
-from pipeline.rewards import episode_metrics
 from pipeline.robots import LEGS, RobotSpec, make_robot
 from pipeline.sim import TERRAINS, SimConfig
 
@@ -139,67 +136,11 @@ def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: s
 def _episode(td, fault: Fault, config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
     """The rollout arrays and metrics of one robot's episode, ``td`` of shape [steps]."""
     nxt = td["next"]
-    steps = td.batch_size[0]
-    dt = config.sim.control_dt
-    data = {
-        "t": dt * np.arange(1, steps + 1),
-        "base_pos": nxt[keys.BASE_POS].numpy(),
-        "base_rpy": nxt[keys.BASE_RPY].numpy(),
-        "base_lin_vel": nxt[keys.BASE_LIN_VEL].numpy(),
-        "base_ang_vel": nxt[keys.BASE_ANG_VEL].numpy(),
-        "q": nxt[keys.JOINT_POS].numpy(),
-        "dq": nxt[keys.JOINT_VEL].numpy(),
-        "q_cmd": nxt[keys.Q_CMD].numpy(),
-        "q_ref": td[keys.Q_REF].numpy(),
-        "foot_contact": nxt[keys.FOOT_CONTACT].numpy(),
-        "reward_terms": nxt[keys.REWARD_TERMS].numpy(),
-        "reward": nxt[keys.REWARD].numpy()[:, 0],
-        "target_vel": np.tile(config.target_vel.astype(np.float32), (steps, 1)),
-        "done": nxt["done"].numpy()[:, 0],
-    }
-    start = td[keys.BASE_POS][0].numpy()
-    metrics = episode_metrics(data["reward_terms"], config.max_steps)
-    stuck_err = (np.abs(data["q"][:, fault.mask] - fault.angle_vector[fault.mask]).max()
-                 if fault.joints else 0.0)
-    metrics.update({
-        "return": float(data["reward"].sum()),
-        "steps": int(steps),
-        "nominal_steps": config.max_steps,
-        "fell": bool(nxt["terminated"][-1].item()),
-        "sim_unstable": bool(nxt[keys.UNSTABLE].any().item()),
-        "distance": [float(v) for v in data["base_pos"][-1, :2] - start[:2]],
-        "max_abs_roll": float(np.abs(data["base_rpy"][:, 0]).max()),
-        "max_abs_pitch": float(np.abs(data["base_rpy"][:, 1]).max()),
-        "contact_correlation": contact_correlation(data["foot_contact"]),
-        "stuck_max_error": float(stuck_err),
-    })
-    return data, metrics
-
-
-def contact_correlation(contact: np.ndarray) -> dict[str, float]:
-    """Pearson correlation of foot contacts: trot pairs near +1, the others near -1."""
-    def corr(a: int, b: int) -> float:
-        x, y = contact[:, a], contact[:, b]
-        if x.std() == 0 or y.std() == 0:
-            return 0.0
-        return float(np.corrcoef(x, y)[0, 1])
-
-    return {"FL_HR": corr(0, 3), "FR_HL": corr(1, 2), "FL_FR": corr(0, 1)}
-
-
-def write_outputs(out: str, data: dict, metrics: dict, title: str) -> None:
-    os.makedirs(out, exist_ok=True)
-    targets = {"rollout.npz": None, "metrics.json": None, "rollout.png": None}
-    for name in targets:
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=os.path.splitext(name)[1])
-        os.close(fd)
-        targets[name] = tmp
-    np.savez_compressed(targets["rollout.npz"], **data)
-    with open(targets["metrics.json"], "w") as f:
-        json.dump(metrics, f, indent=2)
-    plot_rollout(data, title, targets["rollout.png"])
-    for name, tmp in targets.items():
-        os.replace(tmp, os.path.join(out, name))
+    arrays = {name: nxt[key].numpy() for name, key in STEP_ARRAYS.items()}
+    arrays.update(q_ref=td[keys.Q_REF].numpy(), reward=nxt[keys.REWARD].numpy()[:, 0],
+                  done=nxt["done"].numpy()[:, 0], terminated=nxt["terminated"].numpy()[:, 0],
+                  sim_unstable=nxt[keys.UNSTABLE].numpy()[:, 0])
+    return episode_record(arrays, td[keys.BASE_POS][0].numpy(), fault, config)
 
 
 def main(argv: list[str] | None = None) -> int:

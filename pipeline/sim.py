@@ -187,12 +187,20 @@ class QuadrupedSim:
         return float(np.abs(tau * dq[free]).sum()) / self.config.sim_hz
 
     def step(self, q_cmd: np.ndarray) -> dict[str, np.ndarray]:
-        """Run one control step with joint command q* (12, paper convention)."""
-        q_cmd = np.clip(np.asarray(q_cmd, dtype=np.float64), self.robot.joint_lower,
-                        self.robot.joint_upper)
+        """Run one control step with joint command q* (paper convention).
+
+        ``q_cmd`` is (12,), held over the step, or (action_repeat, 12), one row per
+        substep (a command interpolated to the sim rate, as the deploy loop sends).
+        """
+        rows = np.asarray(q_cmd, dtype=np.float64).reshape(-1, NUM_JOINTS)
+        repeat = self.config.action_repeat
+        if len(rows) not in (1, repeat):
+            raise ValueError(f"q_cmd has {len(rows)} rows; valid: 1 or action_repeat ({repeat})")
+        rows = np.clip(rows, self.robot.joint_lower, self.robot.joint_upper)
         energy = 0.0
-        for _ in range(self.config.action_repeat):
-            energy += self._substep(q_cmd)
+        for i in range(repeat):
+            energy += self._substep(rows[i if len(rows) > 1 else 0])
+        q_cmd = rows[-1]
         self.t += self.config.control_dt
         out = self._state()
         out[keys.Q_CMD] = np.where(self.free, q_cmd, self.q_hold)

@@ -10,17 +10,7 @@ from torchrl.data import Composite
 from torchrl.envs import Transform
 
 from pipeline import keys
-
-# Table III: zero-mean Gaussian noise, standard deviation per state part. The paper
-# lists none for the foot contacts, so they stay exact.
-TABLE_III_STD = {
-    keys.BASE_LIN_VEL: 0.1,
-    keys.BASE_RPY: 0.1,
-    keys.BASE_ANG_VEL: 0.5,
-    keys.JOINT_POS: 0.01,
-    keys.JOINT_VEL: 1.0,
-    keys.FOOT_CONTACT: 0.0,
-}
+from pipeline.noise import TABLE_III_STD, std_vector
 
 
 class ObservationNoise(Transform):
@@ -39,8 +29,7 @@ class ObservationNoise(Transform):
         if unknown:
             raise ValueError(f"noise for unknown state parts {sorted(unknown)}; "
                              f"valid choices: {', '.join(k for k, _ in layout)}")
-        self.register_buffer("std", torch.cat([torch.full((n,), float(std.get(k, 0.0)))
-                                               for k, n in layout]))
+        self.register_buffer("std", torch.as_tensor(std_vector(std, layout), dtype=torch.float32))
         self.generator = torch.Generator()
         self.generator.manual_seed(seed if seed is not None else torch.seed())
 

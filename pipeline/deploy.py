@@ -1,0 +1,231 @@
+"""Run exported ONNX graphs on the PyBullet robot, as on hardware (section IV-F). No torch.
+
+    python -m pipeline.deploy --onnx DIR [--stuck FL_knee=1.8 ...] [--seconds 20]
+        [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
+        [--no-noise] [--no-adapt] [--seed N] --out OUT
+
+Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
+and z, the causal Butterworth filter on the residual, linear interpolation of the
+command to the motor rate, PD at that rate. Algorithm 2 runs online: reference leg
+FL and z = 0 (the prior's mean) for ``adapt_steps`` steps, then the encoder's z from
+that context, the recognizer's injured leg and a switch to a reference leg it spares.
+Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
+``pipeline.rollout``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+import numpy as np
+
+from pipeline import keys
+from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail, finite_float
+from pipeline.command_filter import ButterworthFilter, FilterConfig, interpolate
+from pipeline.env_config import EnvConfig, make_gait
+from pipeline.episode import STEP_ARRAYS, episode_record, write_outputs
+from pipeline.faults import Fault, parse_stuck, reference_leg_avoiding
+from pipeline.noise import std_vector
+from pipeline.robots import JOINT_NAMES, LEGS, make_robot
+from pipeline.sim import QuadrupedSim, SimConfig
+
+FORMAT = "motorstuck/deploy/1"  # the same string as pipeline.export.FORMAT (which imports torch)
+CONTROL_HZ = 50.0
+
+
+class OnnxPolicy:
+    """The three exported graphs of a directory, checked against its ``deploy.json``."""
+
+    def __init__(self, directory: str):
+        import onnxruntime as ort
+
+        path = os.path.join(directory, "deploy.json")
+        if not os.path.isdir(directory):
+            raise CliError(f"--onnx {directory} is not a directory; valid: the output of pipeline.export")
+        if not os.path.isfile(path):
+            raise CliError(f"{directory} has no deploy.json; valid: a directory written by pipeline.export")
+        try:
+            with open(path) as f:
+                self.config = json.load(f)
+        except (OSError, ValueError) as err:
+            raise CliError(f"{path} is not valid JSON ({err})") from None
+        if not isinstance(self.config, dict) or self.config.get("format") != FORMAT:
+            raise CliError(f"{path} is not a {FORMAT} file; valid: a directory written by pipeline.export")
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = 1
+        options.inter_op_num_threads = 1
+        self.sessions = {}
+        for name, spec in self.config["graphs"].items():
+            file = os.path.join(directory, spec["file"])
+            try:
+                sess = ort.InferenceSession(file, options, providers=["CPUExecutionProvider"])
+            except Exception as err:  # onnxruntime raises its own classes for every kind of bad file
+                raise CliError(f"{file} is not a loadable ONNX graph ({type(err).__name__})") from None
+            inputs = [i.name for i in sess.get_inputs()]
+            outputs = [o.name for o in sess.get_outputs()]
+            if inputs != spec["inputs"] or outputs != spec["outputs"]:
+                raise CliError(f"{file} has inputs {inputs} and outputs {outputs}; deploy.json says "
+                               f"{spec['inputs']} and {spec['outputs']}")
+            self.sessions[name] = sess
+        self.latent_dim = int(self.config["latent_dim"])
+        self.bound = float(self.config["action"]["bound_rad"])
+        self._check_shapes()
+
+    def _check_shapes(self) -> None:
+        """A mismatched directory (graphs from different runs) fails here, not mid-episode."""
+        obs = sum(n for _, n in self.config["observation_layout"])
+        trans = sum(n for _, n in self.config["context_layout"])
+        expect = {("actor", "observation"): obs, ("actor", "z"): self.latent_dim,
+                  ("recognizer", "z"): self.latent_dim, ("encoder", "context"): trans}
+        for (graph, name), size in expect.items():
+            shape = {i.name: i.shape for i in self.sessions[graph].get_inputs()}[name]
+            if shape[-1] != size:
+                raise CliError(f"{graph}.onnx input {name!r} has size {shape[-1]}; deploy.json implies "
+                               f"{size} (graphs and deploy.json from different exports?)")
+
+    def act(self, observation: np.ndarray, z: np.ndarray) -> np.ndarray:
+        feed = {"observation": observation[None].astype(np.float32), "z": z[None].astype(np.float32)}
+        return self.sessions["actor"].run(None, feed)[0][0]
+
+    def posterior(self, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        loc, var = self.sessions["encoder"].run(None, {"context": context.astype(np.float32)})
+        return loc, var
+
+    def leg_probs(self, z: np.ndarray) -> np.ndarray:
+        return self.sessions["recognizer"].run(None, {"z": z[None].astype(np.float32)})[0][0]
+
+
+def state_vector(state: dict) -> np.ndarray:
+    return np.concatenate([np.asarray(state[k], dtype=np.float32).reshape(-1) for k, _ in keys.STATE_LAYOUT])
+
+
+def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *, seed: int = 0,
+               filter_config: FilterConfig = FilterConfig(), interpolation: bool = True,
+               noise: bool = True, adapt: bool = True,
+               true_leg: str | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``."""
+    sim = QuadrupedSim(robot, env_config.sim, seed=seed)
+    gait = make_gait(robot, env_config, ref_leg=policy.config.get("initial_reference_leg", "FL"))
+    rng = np.random.default_rng(seed)
+    std = std_vector().astype(np.float32) if noise else np.zeros(keys.STATE_DIM, dtype=np.float32)
+    adapt_steps = int(policy.config["adapt_steps"])
+    filt = ButterworthFilter(12, filter_config, rate_hz=CONTROL_HZ) if filter_config.enabled else None
+
+    def sense(state):
+        return state_vector(state) + rng.standard_normal(keys.STATE_DIM).astype(np.float32) * std
+
+    state = sim.reset(fault, target_vel=env_config.target_vel)
+    gait.reset()
+    start = np.asarray(state[keys.BASE_POS]).copy()
+    obs, z = sense(state), np.zeros(policy.latent_dim, dtype=np.float32)
+    previous = np.clip(state[keys.Q_CMD], robot.joint_lower, robot.joint_upper)
+    repeat = env_config.sim.action_repeat
+    context, adaptation = [], None
+    rows = {name: [] for name in (*STEP_ARRAYS, "q_ref", "reward", "done", "terminated", "sim_unstable")}
+    for step in range(env_config.max_steps):
+        q_ref = gait.command().astype(np.float32)
+        action = policy.act(obs, z)
+        residual = np.clip(filt(action) if filt else action, -policy.bound, policy.bound)
+        target = np.clip(q_ref + residual, robot.joint_lower, robot.joint_upper)
+        state = sim.step(interpolate(previous, target, repeat) if interpolation else target)
+        previous = target
+        gait.update(state[keys.FOOT_CONTACT])
+        next_obs = sense(state)
+        fell, truncated = bool(state["fell"]), step + 1 >= env_config.max_steps
+        for name, key in STEP_ARRAYS.items():
+            rows[name].append(np.asarray(state[key], dtype=np.float32))
+        rows["q_ref"].append(q_ref)
+        rows["reward"].append(np.float32(state[keys.REWARD]))
+        rows["done"].append(fell or truncated)
+        rows["terminated"].append(fell)
+        rows["sim_unstable"].append(bool(state[keys.UNSTABLE]))
+        if adapt and adaptation is None:
+            context.append(np.concatenate([obs, action, [state[keys.REWARD]], next_obs]))
+            if len(context) == adapt_steps:  # Algorithm 2: infer z, find the leg, switch
+                loc, _ = policy.posterior(np.stack(context))
+                z = loc.astype(np.float32)
+                probs = policy.leg_probs(z)
+                predicted = LEGS[int(np.argmax(probs))]
+                gait.set_reference_leg(reference_leg_avoiding([predicted]))
+                adaptation = {"adapt_steps": adapt_steps, "predicted_leg": predicted, "true_leg": true_leg,
+                              "reference_leg": gait.ref_leg,
+                              "leg_probabilities": {leg: float(p) for leg, p in zip(LEGS, probs)}}
+        obs = next_obs
+        if fell:
+            break
+    sim.close()
+    data, metrics = episode_record({k: np.stack(v) for k, v in rows.items()}, start, fault, env_config)
+    metrics["reference_leg"] = gait.ref_leg
+    if adaptation is not None:
+        metrics["adaptation"] = adaptation
+    return data, metrics
+
+
+def parse_args(argv):
+    parser = ArgumentParser(prog="python -m pipeline.deploy", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--onnx", required=True, help="a directory written by pipeline.export")
+    parser.add_argument("--urdf", default=None, help="the robot's URDF, for robots that do not ship one")
+    parser.add_argument("--stuck", nargs="*", default=[], metavar="JOINT=ANGLE",
+                        help="stuck joints, e.g. FL_knee=1.8 (rad, paper convention)")
+    parser.add_argument("--seconds", type=finite_float("seconds"), default=20.0)
+    parser.add_argument("--sim-hz", type=int, default=1000, help="motor / simulator rate (a multiple of 50)")
+    parser.add_argument("--filter-order", type=int, default=FilterConfig.order)
+    parser.add_argument("--cutoff-hz", type=finite_float("cutoff-hz"), default=FilterConfig.cutoff_hz)
+    parser.add_argument("--no-filter", action="store_true", help="send the actor's residual unfiltered")
+    parser.add_argument("--no-interpolation", action="store_true",
+                        help="hold each command over the motor substeps instead of ramping to it")
+    parser.add_argument("--no-noise", action="store_true", help="no Table III sensor noise")
+    parser.add_argument("--no-adapt", action="store_true", help="keep z = 0 and the reference leg FL")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, help="output directory")
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        if args.sim_hz < CONTROL_HZ or args.sim_hz % int(CONTROL_HZ):
+            raise CliError(f"--sim-hz {args.sim_hz} is not a multiple of the {CONTROL_HZ:g} Hz control rate; "
+                           "valid: 50, 100, ..., e.g. 500, 1000, 2000")
+        if not 0.0 < args.seconds <= 600.0:
+            raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
+        if os.path.exists(args.out) and not os.path.isdir(args.out):
+            raise CliError(f"--out {args.out} exists and is not a directory")
+        filter_config = FilterConfig(order=args.filter_order, cutoff_hz=args.cutoff_hz,
+                                     enabled=not args.no_filter)
+        try:
+            filter_config.validate(CONTROL_HZ)
+        except ValueError as err:
+            raise CliError(str(err)) from None
+        policy = OnnxPolicy(args.onnx)
+        robot = make_robot(policy.config["robot"], args.urdf)
+        fault = parse_stuck(args.stuck, robot)
+    except BAD_INPUT as err:
+        return fail(err)
+    sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ))
+    env_config = EnvConfig(sim=sim, episode_seconds=args.seconds, speed=policy.config["speed"],
+                           heading=policy.config["heading"])
+    data, metrics = run_deploy(policy, robot, fault, env_config, seed=args.seed, filter_config=filter_config,
+                               interpolation=not args.no_interpolation, noise=not args.no_noise,
+                               adapt=not args.no_adapt,
+                               true_leg=fault.injured_legs[0] if fault.joints else None)
+    metrics.update({"policy": "onnx", "onnx_dir": os.path.abspath(args.onnx), "robot": robot.name,
+                    "stuck": fault.as_dict(), "speed": env_config.speed, "heading": env_config.heading,
+                    "seed": args.seed, "sim_hz": args.sim_hz, "control_hz": CONTROL_HZ,
+                    "filter": {"order": filter_config.order, "cutoff_hz": filter_config.cutoff_hz,
+                               "enabled": filter_config.enabled},
+                    "interpolation": not args.no_interpolation,
+                    "observation_noise": not args.no_noise, "joint_names": list(JOINT_NAMES)})
+    stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
+    write_outputs(args.out, data, metrics, f"ONNX deploy on {robot.name} ({stuck}), {args.sim_hz} Hz motors")
+    adapt = metrics.get("adaptation")
+    legs = f" predicted {adapt['predicted_leg']} -> reference {adapt['reference_leg']}" if adapt else ""
+    print(f"onnx {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
+          f"steps {metrics['steps']}/{env_config.max_steps} fell {metrics['fell']}{legs} -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

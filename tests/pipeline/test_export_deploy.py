@@ -1,0 +1,161 @@
+"""ONNX export (parity with eager torch) and the torch-free deploy loop."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline import deploy, rollout
+from pipeline.adaptation import Adaptive
+from pipeline.agent import Agent, AgentConfig
+from pipeline.command_filter import FilterConfig
+from pipeline.env_config import EnvConfig
+from pipeline.export import PARITY_TOL, example_inputs, export, graph_modules, parity, session
+from pipeline.faults import Fault, parse_stuck
+from pipeline.robots import make_robot
+from pipeline.sim import SimConfig
+from pipeline.training import save_checkpoint
+from transforms import ObservationNoise
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SMALL = dict(encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32, 32), critic_hidden=(32,))
+
+
+def _checkpoint(path, *, latent_dim=5, residual_scale=1.0, seed=0):
+    torch.manual_seed(seed)
+    agent = Agent(AgentConfig(latent_dim=latent_dim, residual_bound=0.15, **SMALL))
+    with torch.no_grad():  # scale > 1 gives the untrained actor residuals that matter
+        agent.actor.module[0].module.net[-1].weight.mul_(residual_scale)
+    config = {"robot": "a1", "experiment": "forward", "adapt_steps": 10, "residual_bound": 0.15,
+              "speed": 0.5, "latent_dim": latent_dim, "eval_seconds": 1.0, **SMALL}
+    save_checkpoint(str(path), {"config": config, "agent": agent.state_dict()})
+    return agent
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("export")
+    agent = _checkpoint(tmp / "last.pt", residual_scale=100.0)
+    export(str(tmp / "last.pt"), str(tmp / "onnx"))
+    return agent, tmp / "onnx"
+
+
+def test_export_writes_three_graphs_with_parity(exported):
+    agent, out = exported
+    config = json.loads((out / "deploy.json").read_text())
+    assert sorted(os.listdir(out)) == ["actor.onnx", "deploy.json", "encoder.onnx", "recognizer.onnx"]
+    assert config["opset"] == 17 and config["robot"] == "a1" and len(config["joint_names"]) == 12
+    assert config["action"]["bound_rad"] == 0.15 and config["control_hz"] == 50.0
+    assert max(config["parity_max_abs_diff"].values()) <= PARITY_TOL
+    sessions = {name: session(str(out / spec["file"])) for name, spec in config["graphs"].items()}
+    diff = parity(graph_modules(agent), sessions, example_inputs(agent, batch=17, context=1, seed=3))
+    assert max(diff.values()) <= PARITY_TOL  # random inputs, another batch and a 1-step context
+
+
+def test_parity_on_real_rollout_inputs(exported):
+    agent, out = exported
+    policy = deploy.OnnxPolicy(str(out))
+    config = EnvConfig(episode_seconds=0.6)
+    data, _ = deploy.run_deploy(policy, make_robot("a1"), parse_stuck(["FR_knee=2.0"]), config, seed=1)
+    obs = np.concatenate([data[k] for k in ("base_lin_vel", "base_rpy", "base_ang_vel", "q", "dq",
+                                            "foot_contact")], 1).astype(np.float32)
+    context = np.concatenate([obs[:-1], data["q_cmd"][1:] - data["q_ref"][1:], data["reward"][1:, None],
+                              obs[1:]], 1).astype(np.float32)
+    z = policy.posterior(context)[0]
+    with torch.no_grad():
+        loc, var = agent.encoder(torch.from_numpy(context))
+        action = agent.deterministic_actor()(torch.from_numpy(obs), loc.expand(len(obs), -1))
+        probs = torch.softmax(agent.recognizer(loc), -1)
+    got = policy.sessions["actor"].run(None, {"observation": obs, "z": np.repeat(z[None], len(obs), 0)})[0]
+    assert np.abs(z - loc.numpy()).max() <= PARITY_TOL
+    assert np.abs(got - action.numpy()).max() <= PARITY_TOL
+    assert np.abs(policy.leg_probs(z) - probs.numpy()).max() <= PARITY_TOL
+
+
+def test_deploy_loop_matches_the_torch_rollout_without_noise_filter_or_ramp(exported, monkeypatch):
+    agent, out = exported
+    make_env = rollout.make_env
+
+    def noiseless(*args, **kwargs):
+        env = make_env(*args, **kwargs)
+        for t in env.transform:
+            if isinstance(t, ObservationNoise):
+                t.std.zero_()
+        return env
+
+    monkeypatch.setattr(rollout, "make_env", noiseless)
+    robot, fault, config = make_robot("a1"), parse_stuck(["HL_knee=2.1"]), EnvConfig(episode_seconds=1.0)
+    controller = Adaptive(agent, adapt_steps=10)
+    torch_data, torch_metrics = rollout.run_episode(robot, fault, config, controller=controller)
+    data, metrics = deploy.run_deploy(deploy.OnnxPolicy(str(out)), robot, fault, config,
+                                      filter_config=FilterConfig(enabled=False), interpolation=False,
+                                      noise=False)
+    residual = np.abs(data["q_cmd"] - data["q_ref"]).max()
+    assert residual > 0.05  # the actor really acts, so the comparison means something
+    assert np.abs(data["q_cmd"][:20] - torch_data["q_cmd"][:20]).max() < 1e-3
+    assert metrics["adaptation"]["predicted_leg"] == torch_metrics["adaptation"]["predicted_leg"]
+    assert metrics["MELV"] == pytest.approx(torch_metrics["MELV"], abs=0.02)
+    assert metrics["MERP"] == pytest.approx(torch_metrics["MERP"], abs=0.02)
+
+
+def test_deploy_cli_healthy_episode_runs_without_torch(tmp_path):
+    _checkpoint(tmp_path / "last.pt")  # the usual near-zero initial residual: about the RAG
+    export(str(tmp_path / "last.pt"), str(tmp_path / "onnx"))
+    code = (  # any import of torch raises, and torch must not be loaded at the end
+        "import sys\n"
+        "class NoTorch:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] == 'torch':\n"
+        "            raise ImportError('torch is blocked on the deploy path')\n"
+        "sys.meta_path.insert(0, NoTorch())\n"
+        "from pipeline.deploy import main\n"
+        f"rc = main(['--onnx', {str(tmp_path / 'onnx')!r}, '--seconds', '2', '--sim-hz', '500', "
+        f"'--out', {str(tmp_path / 'out')!r}])\n"
+        "assert 'torch' not in sys.modules\n"
+        "sys.exit(rc)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["steps"] == 100 and not metrics["fell"] and metrics["sim_hz"] == 500
+    assert metrics["adaptation"]["adapt_steps"] == 10 and metrics["MELV"] > 0.5
+    assert np.load(tmp_path / "out" / "rollout.npz")["q_cmd"].shape == (100, 12)
+
+
+def test_deploy_at_another_motor_rate(exported):
+    _, out = exported
+    policy = deploy.OnnxPolicy(str(out))
+    config = EnvConfig(sim=SimConfig(sim_hz=2000.0, action_repeat=40), episode_seconds=0.4)
+    data, metrics = deploy.run_deploy(policy, make_robot("a1"), Fault(), config)
+    assert metrics["steps"] == 20 and np.all(np.isfinite(data["q"]))
+
+
+def _bad(tmp_path, argv):
+    proc = subprocess.run([sys.executable, "-m", "pipeline.deploy", *argv, "--out", str(tmp_path / "o")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "o").exists()
+    return lines[0]
+
+
+def test_malformed_or_mismatched_onnx_directories_fail_cleanly(exported, tmp_path):
+    _, out = exported
+    assert "no deploy.json" in _bad(tmp_path, ["--onnx", str(tmp_path)])
+    broken = tmp_path / "broken"
+    shutil.copytree(out, broken)
+    (broken / "actor.onnx").write_bytes(b"not a graph")
+    assert "actor.onnx is not a loadable ONNX graph" in _bad(tmp_path, ["--onnx", str(broken)])
+    other = tmp_path / "other"
+    _checkpoint(tmp_path / "z3.pt", latent_dim=3)
+    export(str(tmp_path / "z3.pt"), str(other))
+    mixed = tmp_path / "mixed"
+    shutil.copytree(out, mixed)
+    shutil.copy(other / "actor.onnx", mixed / "actor.onnx")
+    assert "different exports" in _bad(tmp_path, ["--onnx", str(mixed)])
+    assert "Nyquist" in _bad(tmp_path, ["--onnx", str(out), "--cutoff-hz", "30"])
+    assert "multiple of the 50 Hz" in _bad(tmp_path, ["--onnx", str(out), "--sim-hz", "1010"])
