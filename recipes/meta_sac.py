@@ -92,9 +92,10 @@ class Config:
     tau: float = 5e-3
     kl_weight: float = 0.1
     """beta of eq. (2)."""
-    recognizer_trains_encoder: bool = False
-    """Let eq. (17)'s cross-entropy train the encoder too (the paper trains the recognizer
-    on the encoder as the critic left it)."""
+    recognizer_trains_encoder: bool = True
+    """Let eq. (17)'s cross-entropy train the encoder too (a deviation: the paper trains the
+    recognizer on the encoder as the critic left it). With False, z stayed at the prior
+    (KL 0.001-0.03 nats) and the recognizer answered FL for every context."""
     reward_scale: float = 1.0
     alpha_init: float = 1e-3
     """Initial entropy weight (learned). With 0.1 the entropy bonus outweighed the reward's
