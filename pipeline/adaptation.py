@@ -24,15 +24,19 @@ class Adaptive:
     name = "ref+metarl"
 
     def __init__(self, agent: Agent, *, adapt_steps: int = 50, true_legs: list[str] | None = None,
-                 switch_reference: bool = True):
+                 switch_reference: bool = True, use_context: bool = True):
+        """``use_context=False``: a policy without encoder (the SAC baselines): z stays 0
+        and the reference leg stays FL. Without a RAG (NoRef) nothing is switched."""
         self.agent, self.adapt_steps = agent, adapt_steps
         self.true_legs, self.switch_reference = true_legs, switch_reference
+        self.use_context = use_context
         self.actor = agent.deterministic_actor()
 
     def reset(self, env) -> None:
         self.rag = env.transform[-1]
+        self.has_rag = hasattr(self.rag, "set_reference_leg")
         n = env.batch_size.numel()
-        for i in range(n):
+        for i in range(n if self.has_rag else 0):
             self.rag.set_reference_leg("FL", index=i)  # Algorithm 2, line 2
         self.z = torch.zeros(n, self.agent.config.latent_dim)
         self.context: list[torch.Tensor] = []
@@ -45,7 +49,7 @@ class Adaptive:
 
     @torch.no_grad()
     def observe(self, td, env) -> None:
-        if self.predicted is not None:
+        if self.predicted is not None or not self.use_context:
             return
         self.context.append(context_vector(td))
         if len(self.context) < self.adapt_steps:
@@ -54,12 +58,15 @@ class Adaptive:
         loc, _ = self.agent.posterior(context)
         self.z = loc
         self.predicted = [self.agent.injured_leg(z) for z in loc]
-        if self.switch_reference:
+        if self.switch_reference and self.has_rag:
             for i, leg in enumerate(self.predicted):
                 self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
 
     def summary(self) -> list[dict]:
-        legs = self.rag.reference_legs
+        n = len(self.z)
+        legs = self.rag.reference_legs if self.has_rag else [None] * n
+        if not self.use_context:
+            return [{"reference_leg": leg} for leg in legs]
         out = []
         for i, ref in enumerate(legs):
             out.append({

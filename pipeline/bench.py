@@ -2,6 +2,7 @@
 
     python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
     python -m pipeline.bench update [--json FILE]
+    python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
 
 ``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
 over ``QuadrupedSim`` driven by the numpy gait (no torch) and (b) the full TorchRL
@@ -9,6 +10,8 @@ env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
 and prints control steps/s for both and the ratio b/a (target: at least 0.85).
 The two are interleaved over several rounds and the best round of each is kept,
 so a burst of load from other processes on this shared machine hurts neither.
+``update`` and ``inference`` are described in ``pipeline.bench_update`` and
+``pipeline.bench_inference``.
 """
 
 from __future__ import annotations
@@ -103,6 +106,17 @@ def bench_update_cli(args) -> dict:
     return result
 
 
+def bench_inference_cli(args) -> dict:
+    from pipeline.bench_inference import NETWORKS, bench_inference, report
+
+    if args.networks not in NETWORKS:
+        raise CliError(f"unknown networks {args.networks!r}; valid choices: {', '.join(NETWORKS)}")
+    result = bench_inference(checkpoint=args.checkpoint, networks=args.networks, calls=args.steps,
+                             rounds=args.rounds)
+    print(report(result))
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m pipeline.bench", description=__doc__)
     sub = parser.add_subparsers(dest="what", required=True)
@@ -122,6 +136,12 @@ def main(argv: list[str] | None = None) -> int:
     upd.add_argument("--loop-rounds", type=int, default=6,
                      help="rounds of the quick preset's loop to time for env steps/s (0: skip)")
     upd.add_argument("--json", default=None, help="also write the figures to this file")
+    inf = sub.add_parser("inference", help="latency of one control step: onnxruntime vs eager torch")
+    inf.add_argument("--checkpoint", default=None, help="a meta-SAC checkpoint (default: untrained networks)")
+    inf.add_argument("--networks", default="quick", help="without --checkpoint: quick or paper sizes")
+    inf.add_argument("--steps", type=int, default=500, help="timed calls per case and round")
+    inf.add_argument("--rounds", type=int, default=5)
+    inf.add_argument("--json", default=None, help="also write the figures to this file")
     args = parser.parse_args(argv)
     try:
         if args.steps <= 0 or args.rounds <= 0:
@@ -130,8 +150,10 @@ def main(argv: list[str] | None = None) -> int:
             if min(args.num_envs) <= 0:
                 raise CliError("--num-envs must be positive integers")
             result = bench_env(args)
-        else:
+        elif args.what == "update":
             result = bench_update_cli(args)
+        else:
+            result = bench_inference_cli(args)
     except BAD_INPUT as err:
         return fail(err)
     if args.json:

@@ -53,3 +53,16 @@ def add_robot_args(parser: argparse.ArgumentParser) -> None:
 
 def robot_from_args(args) -> RobotSpec:
     return make_robot(args.robot, args.urdf)
+
+
+def preset_config(config_class: type, presets: dict[str, dict], argv: list[str]):
+    """A recipe's config: ``--preset NAME`` picks the defaults, every other flag overrides them."""
+    import tyro  # recipes only; the other CLIs use argparse
+
+    preset = "quick"
+    for i, arg in enumerate(argv):
+        if arg.startswith("--preset"):
+            preset = arg.split("=", 1)[1] if "=" in arg else (argv[i + 1] if i + 1 < len(argv) else "")
+    if preset not in presets:
+        raise CliError(f"unknown preset {preset!r}; valid choices: {', '.join(presets)}")
+    return tyro.cli(config_class, args=argv, default=config_class(preset=preset, **presets[preset]))

@@ -24,29 +24,39 @@ from pipeline.plots import plot_confusion, plot_fig3
 from pipeline.robots import LEGS
 from pipeline.rollout import run_episodes
 
-METHODS = ("Ref-Only", "Ref+MetaRL")
+BASELINE = "Ref-Only"
 
 
 def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: EnvConfig,
-             seeds=(0, 1, 2), adapt_steps: int = 50, cases=tuple(CASES)) -> dict:
+             seeds=(0, 1, 2), adapt_steps: int = 50, cases=tuple(CASES), method: str = "Ref+MetaRL",
+             use_context: bool = True, residual: str = "joint", residual_bound: float = 0.3) -> dict:
+    """Ref-Only and the learned ``method`` on every task of ``splits`` at each case.
+
+    The learned policy runs with Algorithm 2 when ``use_context``, else with z = 0 and
+    reference leg FL (the SAC baselines); ``residual`` names the action's meaning. With
+    ``agent=None`` only Ref-Only runs (the ref_only recipe).
+    """
+    if agent is None:
+        method, seeds = BASELINE, ()
     jobs = [(split, joint, case) for split, joints in splits.items() for joint in joints for case in cases]
     faults = [case_fault((joint,), case) for _, joint, case in jobs]
     true_legs = [joint.split("_")[0] for _, joint, _ in jobs]
     runs: dict[tuple, dict[str, list]] = {}
     ref = run_episodes(robot, faults, env_config, seed=0)
     for job, (_, m) in zip(jobs, ref):
-        runs[(*job, "Ref-Only")] = {"MELV": [m["MELV"]], "MERP": [m["MERP"]], "fell": [m["fell"]]}
+        runs[(*job, BASELINE)] = {"MELV": [m["MELV"]], "MERP": [m["MERP"]], "fell": [m["fell"]]}
     confusion = np.zeros((len(LEGS), len(LEGS)), dtype=int)
     per_split_hits: dict[str, list[bool]] = {s: [] for s in splits}
     for seed in seeds:
-        controller = Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs)
-        out = run_episodes(robot, faults, env_config, seed=seed, controller=controller)
+        controller = Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs, use_context=use_context)
+        out = run_episodes(robot, faults, env_config, seed=seed, controller=controller, residual=residual,
+                           residual_bound=residual_bound)
         for job, (_, m) in zip(jobs, out):
-            rec = runs.setdefault((*job, "Ref+MetaRL"), {"MELV": [], "MERP": [], "fell": []})
+            rec = runs.setdefault((*job, method), {"MELV": [], "MERP": [], "fell": []})
             rec["MELV"].append(m["MELV"])
             rec["MERP"].append(m["MERP"])
             rec["fell"].append(m["fell"])
-            pred, true = m["adaptation"]["predicted_leg"], m["adaptation"]["true_leg"]
+            pred, true = m["adaptation"].get("predicted_leg"), m["adaptation"].get("true_leg")
             if pred is not None:
                 confusion[LEGS.index(true), LEGS.index(pred)] += 1
                 per_split_hits[job[0]].append(pred == true)
@@ -60,9 +70,9 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
         })
     summary = {}
     for split in splits:
-        for method in METHODS:
-            sel = [r for r in records if r["split"] == split and r["method"] == method]
-            summary[f"{split}/{method}"] = {"MELV": float(np.mean([r["MELV"] for r in sel])),
+        for name in dict.fromkeys((BASELINE, method)):
+            sel = [r for r in records if r["split"] == split and r["method"] == name]
+            summary[f"{split}/{name}"] = {"MELV": float(np.mean([r["MELV"] for r in sel])),
                                             "MERP": float(np.mean([r["MERP"] for r in sel]))}
     hits = [h for v in per_split_hits.values() for h in v]
     recognizer = {
@@ -71,29 +81,30 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
         "accuracy": float(np.mean(hits)) if hits else None,
         "accuracy_by_split": {s: (float(np.mean(v)) if v else None) for s, v in per_split_hits.items()},
     }
-    return {"records": records, "summary": summary, "recognizer": recognizer,
+    return {"method": method, "records": records, "summary": summary, "recognizer": recognizer,
             "seeds": list(seeds), "adapt_steps": adapt_steps,
             "cases": {c: CASES[c] for c in cases}, "splits": {k: list(v) for k, v in splits.items()}}
 
 
 def relative_gain(results: dict, split: str = "test") -> dict[str, float]:
     s = results["summary"]
-    ref, meta = s[f"{split}/Ref-Only"], s[f"{split}/Ref+MetaRL"]
+    ref, meta = s[f"{split}/{BASELINE}"], s[f"{split}/{results.get('method', 'Ref+MetaRL')}"]
     return {"MELV_relative": (meta["MELV"] - ref["MELV"]) / max(abs(ref["MELV"]), 1e-9),
             "MERP_difference": meta["MERP"] - ref["MERP"]}
 
 
 def format_table(results: dict) -> str:
-    lines = [f"{'split':6} {'task':8} {'case':4} {'method':11} {'MELV':>13} {'MERP':>13}"]
+    lines = [f"{'split':6} {'task':8} {'case':4} {'method':16} {'MELV':>13} {'MERP':>13}"]
     for r in sorted(results["records"], key=lambda r: (r["split"] != "train", r["task"], r["case"],
                                                        r["method"])):
-        lines.append(f"{r['split']:6} {r['task']:8} {r['case']:4} {r['method']:11} "
+        lines.append(f"{r['split']:6} {r['task']:8} {r['case']:4} {r['method']:16} "
                      f"{r['MELV']:6.3f}+-{r['MELV_std']:.3f} {r['MERP']:6.3f}+-{r['MERP_std']:.3f}")
     for key, v in results["summary"].items():
         lines.append(f"mean {key:22} MELV {v['MELV']:.3f} MERP {v['MERP']:.3f}")
-    if "test" in results["splits"]:
+    if "test" in results["splits"] and results.get("method") != BASELINE:
         gain = relative_gain(results)
-        lines.append(f"test: Ref+MetaRL vs Ref-Only MELV {100 * gain['MELV_relative']:+.1f}% "
+        lines.append(f"test: {results.get('method', 'Ref+MetaRL')} vs Ref-Only MELV "
+                     f"{100 * gain['MELV_relative']:+.1f}% "
                      f"(target >= +20%), MERP {gain['MERP_difference']:+.3f} (target >= 0)")
     acc = results["recognizer"]["accuracy"]
     lines.append(f"recognizer accuracy {acc if acc is None else round(acc, 3)} "
@@ -126,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(err)
     out = args.out or os.path.dirname(os.path.dirname(os.path.abspath(args.checkpoint)))
     results = evaluate(agent, robot, splits=cfg.splits(), env_config=cfg.eval_env_config(),
-                       seeds=tuple(args.seeds), adapt_steps=cfg.adapt_steps)
+                       seeds=tuple(args.seeds), **cfg.method_kwargs())
     write_results(results, out, f"{robot.name}: {os.path.basename(out)}")
     print(format_table(results))
     return 0

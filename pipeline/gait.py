@@ -19,12 +19,15 @@ ambiguous (see README, "Paper decisions"):
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from math import comb
 
 import numpy as np
 
 from pipeline.robots import LEG_SIDE, LEGS, RobotSpec
+
+_SIDES = tuple(float(v) for v in LEG_SIDE)
 
 # Eq. (12a)/(12b): phase offsets of (FL, FR, HL, HR) relative to the reference leg.
 TROT_OFFSETS = {
@@ -106,27 +109,34 @@ def bezier(points: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _swing_points(params: GaitParams) -> np.ndarray:
-    """(n + 1, 2) control points of the swing: along-track (x L_span), height (x swing_height)."""
-    return np.stack([np.asarray(params.bezier_xy, dtype=np.float64),
-                     params.swing_height * np.asarray(params.bezier_z, dtype=np.float64)], axis=-1)
+def _swing_coefficients(params: GaitParams) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Bernstein-weighted swing control points: along-track (x L_span) and height (m)."""
+    _, binom = _bernstein(len(params.bezier_xy) - 1)
+    return (tuple(float(b * c) for b, c in zip(binom, params.bezier_xy)),
+            tuple(float(b * c * params.swing_height) for b, c in zip(binom, params.bezier_z)))
 
 
 def foot_offsets(s: np.ndarray, stance: np.ndarray, span: float, heading: float,
                  params: GaitParams) -> np.ndarray:
-    """Eqs. (14)-(15): (4, 3) foot offsets from each leg's nominal stance point."""
-    # np.minimum/np.maximum, not np.clip: this runs every 50 Hz step and clip's overhead
-    # on four numbers was a third of the RAG's time.
-    swing = bezier(_swing_points(params), np.minimum(np.maximum(s, 0.0), 1.0))  # (4, 2)
-    stance_track = span * (1.0 - 2.0 * (np.minimum(np.maximum(s, 1.0), 2.0) - 1.0))
-    denom = 2.0 * abs(span) if span != 0 else 1.0
-    stance_z = -params.stance_depth * np.cos(np.pi / denom * stance_track)
-    track = np.where(stance, stance_track, span * swing[:, 0])
-    out = np.empty((len(track), 3))
-    out[:, 0] = track * np.cos(heading)
-    out[:, 1] = track * np.sin(heading)
-    out[:, 2] = np.where(stance, stance_z, swing[:, 1])
-    return out
+    """Eqs. (14)-(15): (legs, 3) foot offsets from each leg's nominal stance point."""
+    # A loop in Python floats, not numpy: on four legs numpy's per-call overhead made this
+    # and the IK most of the 50 Hz control step (0.06 ms of 0.12 ms with the paper's actor).
+    xy, zc = _swing_coefficients(params)
+    n = len(xy) - 1
+    cos_h, sin_h = math.cos(heading), math.sin(heading)
+    omega = math.pi / (2.0 * abs(span)) if span != 0 else math.pi / 2.0
+    rows = []
+    for si, st in zip(np.asarray(s, dtype=np.float64).tolist(), np.asarray(stance).tolist()):
+        if st:
+            track = span * (1.0 - 2.0 * (min(max(si, 1.0), 2.0) - 1.0))
+            z = -params.stance_depth * math.cos(omega * track)
+        else:
+            u = min(max(si, 0.0), 1.0)
+            basis = [u**k * (1.0 - u) ** (n - k) for k in range(n + 1)]
+            track = span * sum(c * b for c, b in zip(xy, basis))
+            z = sum(c * b for c, b in zip(zc, basis))
+        rows.append((track * cos_h, track * sin_h, z))
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
 def forward_kinematics(q: np.ndarray, robot: RobotSpec) -> np.ndarray:
@@ -149,18 +159,17 @@ def inverse_kinematics(p: np.ndarray, robot: RobotSpec) -> np.ndarray:
     A general 2-link leg with abduction offset; unreachable points are clamped to
     the workspace boundary rather than producing NaN.
     """
-    p = np.asarray(p, dtype=np.float64).reshape(4, 3)
-    x, y, z = p[:, 0], p[:, 1], p[:, 2]
-    d = LEG_SIDE * robot.ab_offset
     l1, l2 = robot.thigh_length, robot.shank_length
-    r2 = np.maximum(y**2 + z**2 - d**2, 1e-12)
-    zs = -np.sqrt(r2)
-    ab = np.arctan2(zs, d) - np.arctan2(z, y)
-    ab = (ab + np.pi) % (2.0 * np.pi) - np.pi
-    cos_knee = np.minimum(np.maximum((x**2 + zs**2 - l1**2 - l2**2) / (2.0 * l1 * l2), -1.0), 1.0)
-    knee = np.arccos(cos_knee)
-    hip = np.arctan2(x, -zs) - np.arctan2(l2 * np.sin(knee), l1 + l2 * np.cos(knee))
-    return np.stack([ab, hip, knee], axis=-1).reshape(12)
+    out = []
+    for (x, y, z), side in zip(np.asarray(p, dtype=np.float64).reshape(4, 3).tolist(), _SIDES):
+        d = side * robot.ab_offset  # per leg in Python floats: 3x faster than numpy on 4 legs
+        zs = -math.sqrt(max(y * y + z * z - d * d, 1e-12))
+        ab = (math.atan2(zs, d) - math.atan2(z, y) + math.pi) % (2.0 * math.pi) - math.pi
+        cos_knee = min(max((x * x + zs * zs - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0), 1.0)
+        knee = math.acos(cos_knee)
+        hip = math.atan2(x, -zs) - math.atan2(l2 * math.sin(knee), l1 + l2 * math.cos(knee))
+        out += (ab, hip, knee)
+    return np.array(out)
 
 
 class ReferenceGait:

@@ -14,13 +14,17 @@ from pipeline.env_config import make_gait
 from pipeline.faults import Fault
 from pipeline.gait import GaitParams
 from pipeline.robots import RobotSpec
-from transforms import FaultInjection, ObservationNoise, RAGResidual
+from transforms import FaultInjection, FootholdResidual, ObservationNoise, RAGResidual, StandingResidual
+
+RESIDUALS = ("joint", "foothold", "standing")
+"""What the policy's action means: a joint residual over the RAG (the method), a foot-target
+residual over the RAG (Foothold ablation) or a joint residual over the standing pose (NoRef)."""
 
 
 def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
              fault: Fault | Sequence[Fault] | None = None, tasks: Sequence[str | Sequence[str]] = (),
              level: int = 0, per_env: bool = False, noise: bool = True,
-             residual_bound: float = 0.3, ref_leg: str | Sequence[str] = "FL",
+             residual: str = "joint", residual_bound: float = 0.3, ref_leg: str | Sequence[str] = "FL",
              gait_params: GaitParams | None = None, num_envs: int = 1, seed: int = 0) -> TransformedEnv:
     """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy.
 
@@ -34,9 +38,23 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
     if noise:
         transforms.append(ObservationNoise(seed=seed))
     legs = [ref_leg] * num_envs if isinstance(ref_leg, str) else list(ref_leg)
-    rag = RAGResidual(gait=make_gait(robot, config, gait_params, legs[0]), bound=residual_bound)
+    rag = make_residual(residual, robot, config, bound=residual_bound, gait_params=gait_params,
+                        ref_leg=legs[0])
     transforms.append(rag)
     env = TransformedEnv(base, Compose(*transforms))
-    for i, leg in enumerate(legs):
-        rag.set_reference_leg(leg, index=i)
+    if hasattr(rag, "set_reference_leg"):
+        for i, leg in enumerate(legs):
+            rag.set_reference_leg(leg, index=i)
     return env
+
+
+def make_residual(kind: str, robot: RobotSpec, config: EnvConfig, *, bound: float,
+                  gait_params: GaitParams | None = None, ref_leg: str = "FL"):
+    """The last transform of the stack, by name (one of ``RESIDUALS``)."""
+    if kind == "joint":
+        return RAGResidual(gait=make_gait(robot, config, gait_params, ref_leg), bound=bound)
+    if kind == "foothold":
+        return FootholdResidual(gait=make_gait(robot, config, gait_params, ref_leg), bound=bound)
+    if kind == "standing":
+        return StandingResidual(robot=robot, bound=bound)
+    raise ValueError(f"unknown residual {kind!r}; valid choices: {', '.join(RESIDUALS)}")

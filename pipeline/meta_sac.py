@@ -96,10 +96,11 @@ class MetaSACLoss(nn.Module):
     def __init__(self, *, actor, qvalue, value, encoder, recognizer, gamma: float = 0.99,
                  kl_weight: float = 0.1, alpha_init: float = 1.0, fixed_alpha: bool = False,
                  action_dim: int = 12, action_bound: float = 0.3, reward_scale: float = 1.0,
-                 recognizer_trains_encoder: bool = False):
+                 recognizer_trains_encoder: bool = False, use_context: bool = True):
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
+        self.use_context = use_context  # False: plain SAC (z = 0; no encoder, KL or recognizer)
         self.kl_weight, self.reward_scale = kl_weight, reward_scale
         self.sac = _PaperSACLoss(actor_network=actor, qvalue_network=qvalue, value_network=value,
                                  num_qvalue_nets=2, loss_function="l2", alpha_init=alpha_init,
@@ -119,9 +120,12 @@ class MetaSACLoss(nn.Module):
 
     def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor) -> TensorDict:
         tasks, size = batch.shape[:2]
-        loc, var = self.infer(context)
-        z = loc + var.sqrt() * torch.randn_like(loc)  # reparameterised sample, one per task
-        kl = kl_to_standard_normal(loc, var).mean()
+        if self.use_context:
+            loc, var = self.infer(context)
+            z = loc + var.sqrt() * torch.randn_like(loc)  # reparameterised sample, one per task
+            kl = kl_to_standard_normal(loc, var).mean()
+        else:
+            z, kl = torch.zeros(tasks, self.encoder.latent_dim), torch.zeros(())
         z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
 
         flat = batch.reshape(-1).clone(False)
@@ -137,7 +141,7 @@ class MetaSACLoss(nn.Module):
         loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
         loss_value, _ = self.sac.value_loss(detached)
         logits = self.recognizer(z if self.recognizer_trains_encoder else z.detach())
-        loss_recog = nn.functional.cross_entropy(logits, legs)
+        loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
         return TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,
             "loss_alpha": loss_alpha, "loss_kl": self.kl_weight * kl, "loss_recognizer": loss_recog,
@@ -151,6 +155,7 @@ LOSS_KEYS = ("loss_qvalue", "loss_actor", "loss_value", "loss_alpha", "loss_kl",
 
 
 def total_loss(losses: TensorDict, *, actor: bool = True) -> torch.Tensor:
-    """The objective; ``actor=False`` leaves the actor and alpha out (critic warm-up)."""
+    """The objective (the loss terms present); ``actor=False`` leaves the actor and alpha
+    out (critic warm-up)."""
     skip = () if actor else ("loss_actor", "loss_alpha")
-    return sum(losses[k] for k in LOSS_KEYS if k not in skip)
+    return sum(losses[k] for k in LOSS_KEYS if k not in skip and k in losses.keys())

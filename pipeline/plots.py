@@ -64,7 +64,10 @@ def _runs(t: np.ndarray, on: np.ndarray, dt: float) -> list[tuple[float, float]]
 
 
 def plot_fig3(results: dict, path: str, title: str) -> None:
-    """Fig. 3 style: MELV and MERP per stuck joint (train tasks, then test), one bar per method."""
+    """Fig. 3 style: MELV and MERP per stuck joint (train tasks, then test), one bar per method.
+
+    Error bars: ``METRIC_min``/``METRIC_max`` when records have them (over training
+    seeds, ``pipeline.compare``), else +-``METRIC_std`` (over evaluation seeds)."""
     records = results["records"]
     cases = list(results["cases"])
     tasks = [t for split in results["splits"].values() for t in split]
@@ -77,13 +80,19 @@ def plot_fig3(results: dict, path: str, title: str) -> None:
         for row, metric in enumerate(("MELV", "MERP")):
             ax = axes[row, col]
             for k, method in enumerate(methods):
-                vals, errs = [], []
+                vals, lo, hi = [], [], []
                 for task in tasks:
                     rec = next((r for r in records if r["task"] == task and r["case"] == case
                                 and r["method"] == method), None)
-                    vals.append(rec[metric] if rec else np.nan)
-                    errs.append(rec[f"{metric}_std"] if rec else 0.0)
-                ax.bar(x + (k - (len(methods) - 1) / 2) * width, vals, width, yerr=errs, capsize=2,
+                    v = rec[metric] if rec else np.nan
+                    vals.append(v)
+                    if rec and f"{metric}_min" in rec:
+                        lo.append(v - rec[f"{metric}_min"])
+                        hi.append(rec[f"{metric}_max"] - v)
+                    else:
+                        lo.append(rec[f"{metric}_std"] if rec else 0.0)
+                        hi.append(lo[-1])
+                ax.bar(x + (k - (len(methods) - 1) / 2) * width, vals, width, yerr=[lo, hi], capsize=2,
                        label=method)
             n_train = len(next(iter(results["splits"].values())))
             ax.axvline(n_train - 0.5, color="grey", lw=0.8, ls="--")

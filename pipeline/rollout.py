@@ -86,7 +86,8 @@ class RefOnly:
 
 
 def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, ref_leg: str = "FL",
-                 seed: int = 0, controller=None) -> list[tuple[dict[str, np.ndarray], dict]]:
+                 seed: int = 0, controller=None, residual: str = "joint",
+                 residual_bound: float = 0.3) -> list[tuple[dict[str, np.ndarray], dict]]:
     """One episode per fault, all robots stepped together in one batched env.
 
     ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)`` and
@@ -98,7 +99,8 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     torch.manual_seed(seed)
     controller = controller or RefOnly()
     n = len(faults)
-    env = make_env(robot, config, fault=list(faults), ref_leg=ref_leg, num_envs=n, seed=seed)
+    env = make_env(robot, config, fault=list(faults), ref_leg=ref_leg, num_envs=n, seed=seed,
+                   residual=residual, residual_bound=residual_bound)
     env.set_seed(seed)
     controller.reset(env)
     td, steps_td = env.reset(), []
@@ -111,7 +113,7 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
         if ended.all():
             break
         td = step_mdp(td)
-    legs = env.transform[-1].reference_legs
+    legs = getattr(env.transform[-1], "reference_legs", [None] * n)  # None: no RAG (NoRef)
     env.close()
     history = torch.stack(steps_td, -1)
     summaries = controller.summary() or [{}] * n
@@ -127,10 +129,10 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     return results
 
 
-def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
-                seed: int = 0, controller=None) -> tuple[dict[str, np.ndarray], dict]:
-    """One robot, one episode (see ``run_episodes``)."""
-    return run_episodes(robot, [fault], config, ref_leg=ref_leg, seed=seed, controller=controller)[0]
+def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig,
+                **kwargs) -> tuple[dict[str, np.ndarray], dict]:
+    """One robot, one episode (see ``run_episodes`` for the keyword arguments)."""
+    return run_episodes(robot, [fault], config, **kwargs)[0]
 
 
 def _episode(td, fault: Fault, config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
@@ -149,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         robot, fault, config = validate(args)
     except BAD_INPUT as err:
         return fail(err)
-    controller = None
+    controller, residual = None, {}
     if args.policy not in POLICIES:
         from pipeline.adaptation import Adaptive
         from pipeline.run import agent_from_checkpoint
@@ -158,12 +160,14 @@ def main(argv: list[str] | None = None) -> int:
             agent, _, spec = agent_from_checkpoint(args.policy, urdf=args.urdf)
         except BAD_INPUT as err:
             return fail(err)
-        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=[
-            fault.injured_legs[0] if fault.joints else None])
+        method = spec.method_kwargs()
+        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=method["use_context"],
+                              true_legs=[fault.injured_legs[0] if fault.joints else None])
+        residual = {"residual": method["residual"], "residual_bound": method["residual_bound"]}
     torch.set_num_threads(1)
     data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed,
-                                controller=controller)
-    policy_name = args.policy if args.policy in POLICIES else "ref+metarl"
+                                controller=controller, **residual)
+    policy_name = args.policy if controller is None else method["method"]
     if controller is not None:
         metrics["checkpoint"] = args.policy
     metrics.update({"policy": policy_name, "robot": robot.name, "stuck": fault.as_dict(),

@@ -47,6 +47,13 @@ class RunSpec:
         return EnvConfig(sim=SimConfig(terrain=c.get("terrain", "flat")),
                          episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
 
+    def method_kwargs(self) -> dict:
+        """How ``pipeline.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
+        c = self.config
+        return {"adapt_steps": self.adapt_steps, "method": c.get("method", "Ref+MetaRL"),
+                "use_context": bool(c.get("use_context", True)), "residual": c.get("residual", "joint"),
+                "residual_bound": float(c.get("residual_bound", 0.3))}
+
     def agent_config(self) -> AgentConfig:
         names = {f.name for f in fields(AgentConfig)}
         values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in self.config.items() if k in names}

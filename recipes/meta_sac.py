@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-import tyro
 from tensordict.nn import TensorDictSequential
 from tqdm import tqdm
 
@@ -27,13 +26,14 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.agent import Agent  # noqa: E402
 from pipeline.buffers import TaskBuffers  # noqa: E402
-from pipeline.cli import BAD_INPUT, CliError, fail  # noqa: E402
+from pipeline.cli import BAD_INPUT, CliError, fail, preset_config  # noqa: E402
 from pipeline.env import EnvConfig  # noqa: E402
 from pipeline.evaluate import evaluate, format_table, relative_gain, write_results  # noqa: E402
 from pipeline.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
-from pipeline.make_env import make_env  # noqa: E402
+from pipeline.make_env import RESIDUALS, make_env  # noqa: E402
 from pipeline.meta_sac import MetaSACLoss, total_loss  # noqa: E402
 from pipeline.plots import plot_learning_curves  # noqa: E402
+from pipeline.redq import REDQAgentLoss  # noqa: E402
 from pipeline.robots import LEGS, make_robot  # noqa: E402
 from pipeline.run import RunSpec, task_splits  # noqa: E402
 from pipeline.training import (  # noqa: E402
@@ -56,6 +56,25 @@ class Config:
 
     preset: str = "quick"
     """smoke (seconds, for tests), quick (the make-train default), paper (Table II scale)."""
+    recipe: str = "meta_sac"
+    """The run name's recipe part; variant recipes set their own."""
+    method: str = "Ref+MetaRL"
+    """The method's label in results and plots."""
+    use_context: bool = True
+    """Context encoder, recognizer and Algorithm 2; False: plain SAC with z = 0 and the
+    reference leg FL in training and evaluation (no selection module)."""
+    train_tasks: str = "train"
+    """train: the experiment's training tasks; all: train and test tasks (domain randomization)."""
+    task_sampling: str = "per_robot"
+    """per_robot: robot i always runs task i (per-task buffers, Algorithm 1); random: each
+    reset draws a task for each of ``num_robots`` robots (domain randomization)."""
+    num_robots: int = 4
+    """Robots with ``task_sampling random`` (per_robot uses one per task)."""
+    residual: str = "joint"
+    """What the action means: joint (RAG + residual), foothold (IK of RAG feet + offset, m),
+    standing (standing pose + residual: no RAG)."""
+    loss: str = "meta_sac"
+    """meta_sac (eqs. 2-7 on TorchRL's SACLoss) or redq (TorchRL's REDQLoss; needs no context)."""
     robot: str = "a1"
     """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
     urdf: str | None = None
@@ -140,18 +159,18 @@ PRESETS = {
 }
 
 
-def parse(argv: list[str] | None = None) -> Config:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    preset = "quick"
-    for i, arg in enumerate(argv):
-        if arg.startswith("--preset"):
-            preset = arg.split("=", 1)[1] if "=" in arg else (argv[i + 1] if i + 1 < len(argv) else "")
-    if preset not in PRESETS:
-        raise CliError(f"unknown preset {preset!r}; valid choices: {', '.join(PRESETS)}")
-    return tyro.cli(Config, args=argv, default=Config(preset=preset, **PRESETS[preset]))
+def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
+    return preset_config(config_class, PRESETS, list(sys.argv[1:] if argv is None else argv))
 
 
 def validate(cfg: Config) -> None:
+    choices = {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
+               "residual": RESIDUALS, "loss": ("meta_sac", "redq")}
+    for field, valid in choices.items():
+        if getattr(cfg, field) not in valid:
+            raise CliError(f"unknown {field} {getattr(cfg, field)!r}; valid choices: {', '.join(valid)}")
+    if cfg.loss == "redq" and cfg.use_context:
+        raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
     if cfg.experiment not in ("forward", "diagonal"):
         raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
     if cfg.logger not in ("wandb", "csv", "none"):
@@ -167,31 +186,41 @@ def main(cfg: Config) -> dict:
     torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
-    tasks = list(splits["train"])
-    n = len(tasks)
+    tasks = list(splits["train"]) if cfg.train_tasks == "train" else [t for s in splits.values() for t in s]
+    per_robot = cfg.task_sampling == "per_robot"
+    n = len(tasks) if per_robot else cfg.num_robots
     name = (cfg.run_name or (state or {}).get("run_name")
-            or f"{robot.name}__meta_sac__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
+            or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
     run_dir = os.path.join(cfg.runs_dir, name)
     os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
     with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(dataclasses.asdict(cfg), f, indent=2)
 
-    # Env: robot i always runs training task i, with an uninjured reference leg (known in training).
+    # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
+    # training); random, each reset draws a task and the reference leg is FL (no selection).
     heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
     env_cfg = EnvConfig(episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading)
-    ref_legs = [reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
-    env = make_env(robot, env_cfg, tasks=tasks, per_env=True, level=0, num_envs=n,
-                   residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
+    ref_legs = ([reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
+                if per_robot and cfg.use_context else ["FL"] * n)
+    env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,
+                   residual=cfg.residual, residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
     faults = env.transform[0]
-    legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks])
+    legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
+    robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
     # Modules and loss.
     agent = Agent(RunSpec(dataclasses.asdict(cfg)).agent_config())
-    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
-                       recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
-                       alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
-                       action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale,
-                       recognizer_trains_encoder=cfg.recognizer_trains_encoder)
+    if cfg.loss == "redq":
+        loss = REDQAgentLoss(actor=agent.actor, qvalue=agent.qvalue, latent_dim=cfg.latent_dim,
+                             gamma=cfg.gamma, alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
+                             action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale)
+    else:
+        loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                           recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
+                           alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
+                           action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale,
+                           recognizer_trains_encoder=cfg.recognizer_trains_encoder,
+                           use_context=cfg.use_context)
     target_updater = loss.target_updater(cfg.tau)
     actor_ids = {id(p) for p in agent.actor.parameters()}
     optimizer = torch.optim.Adam([
@@ -227,24 +256,26 @@ def main(cfg: Config) -> dict:
 
     timer, frames_per_round = Timer(), 2 * n * cfg.steps_per_phase
     total_rounds = -(-cfg.total_frames // frames_per_round)
-    bar = tqdm(total=total_rounds, initial=rounds, desc="meta-SAC rounds", dynamic_ncols=True)
+    bar = tqdm(total=total_rounds, initial=rounds, desc=f"{cfg.recipe} rounds", dynamic_ncols=True)
     first_losses = None
     while rounds < total_rounds:
         faults.set_level(level_for_progress(frames / cfg.total_frames))  # Table IV curriculum
         with timer("collect"):
             for task in range(n):  # Algorithm 1, line 4
                 buffers.start_round(task)
-            z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
+            if cfg.use_context:
+                z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
             store_round(next(batches), buffers)
-            with torch.no_grad():
-                context = buffers.sample_context()
-                loc, var = agent.posterior(context)
-            z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
+            if cfg.use_context:
+                with torch.no_grad():
+                    context = buffers.sample_context()
+                    loc, var = agent.posterior(context)
+                z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
             data = next(batches)
             store_round(data, buffers)
         frames += frames_per_round
         rounds += 1
-        stats = round_stats(data, tasks)
+        stats = round_stats(data, robots)
         if frames >= cfg.warmup_frames:
             with timer("update"):
                 for _ in range(cfg.updates_per_round):
@@ -268,14 +299,14 @@ def main(cfg: Config) -> dict:
     bar.close()
     collector.shutdown()
     log.write_csv(os.path.join(run_dir, "metrics.csv"))
-    plot_learning_curves(log.history, tasks, os.path.join(run_dir, "learning_curves.png"),
-                         f"meta-SAC on {robot.name}, seed {cfg.seed}")
+    plot_learning_curves(log.history, robots, os.path.join(run_dir, "learning_curves.png"),
+                         f"{cfg.method} on {robot.name}, seed {cfg.seed}")
 
-    # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs Ref+MetaRL.
+    # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method.
     agent.eval()
     spec = RunSpec(dataclasses.asdict(cfg))
     results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
-                       seeds=cfg.eval_seeds, adapt_steps=cfg.adapt_steps)
+                       seeds=cfg.eval_seeds, **spec.method_kwargs())
     results.update({"run": name, "frames": frames, "updates": updates,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")
@@ -289,9 +320,13 @@ def main(cfg: Config) -> dict:
             "first_losses": first_losses, "results": results}
 
 
-if __name__ == "__main__":
+def cli(config_class: type = Config) -> None:
+    """``python recipes/<name>.py ...``: bad input gets one line and exit 2."""
     try:
-        config = parse()
-        main(config)
+        main(parse(None, config_class))
     except BAD_INPUT as err:
         sys.exit(fail(err))
+
+
+if __name__ == "__main__":
+    cli()

@@ -1,0 +1,231 @@
+"""Compare methods over training seeds: Figs. 3, 4 and 6 and Table V of the paper.
+
+    python -m pipeline.compare --runs runs/A runs/B ... --out DIR
+    python -m pipeline.compare --train [--recipes meta_sac part_sac ...] [--seeds 0 1 2]
+        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] --out DIR
+
+Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
+``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
+every recipe at the preset for each seed, ``--parallel`` processes at a time, and
+skips a run whose ``results.json`` exists, so a killed comparison resumes where it
+stopped. Writes into DIR:
+
+* ``comparison.json``: per method, task, split and case, MELV and MERP over training
+  seeds (median, min, max, values); the runs behind each method; what is missing;
+* ``fig3_bars.png`` (medians, min-max bars), ``fig4_learning.png`` (episode return
+  over training, mean and min-max over seeds), ``fig6_boxes.png`` (MELV and MERP per
+  stuck joint over seeds and cases);
+* ``inference.md`` and ``comparison.json["inference"]``: one policy step per method on
+  this CPU (Table V), measured in this run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
+from pipeline.compare_plots import plot_boxes, plot_learning
+from pipeline.plots import plot_fig3
+
+BASELINE = "Ref-Only"
+RECIPES = ("ref_only", "meta_sac", "full_sac", "part_sac", "noref_meta_sac", "foothold_meta_sac", "redq")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def load_run(path: str) -> dict:
+    files = {name: os.path.join(path, name) for name in ("config.json", "results.json")}
+    for name, file in files.items():
+        if not os.path.isfile(file):
+            raise CliError(f"run {path} has no {name}; valid: a folder written by a recipe in recipes/")
+    try:
+        with open(files["config.json"]) as f:
+            config = json.load(f)
+        with open(files["results.json"]) as f:
+            results = json.load(f)
+    except ValueError as err:
+        raise CliError(f"run {path}: unreadable JSON ({err})") from None
+    method = results.get("method") or config.get("method") or "Ref+MetaRL"
+    return {"path": path, "name": os.path.basename(os.path.normpath(path)), "config": config,
+            "results": results, "method": method}
+
+
+def _key(r: dict) -> tuple:
+    return r["split"], r["task"], r["case"]
+
+
+def aggregate(runs: list[dict]) -> dict:
+    """Per (method, split, task, case): the runs' values (each the mean over its eval seeds)."""
+    values: dict[tuple, dict[str, list]] = {}
+    by_method: dict[str, list[str]] = {}
+    # Ref-Only is deterministic and every run carries its rows: take them from a
+    # ref_only run if there is one, else from the first run, and only once.
+    own_baseline = any(run["method"] == BASELINE for run in runs)
+    baseline_from = None if own_baseline else runs[0]["name"]
+    for run in runs:
+        by_method.setdefault(run["method"], []).append(run["name"])
+        for r in run["results"]["records"]:
+            baseline_row = r["method"] == BASELINE and run["name"] == baseline_from
+            if r["method"] != run["method"] and not baseline_row:
+                continue
+            slot = values.setdefault((r["method"], *_key(r)), {"MELV": [], "MERP": [], "runs": []})
+            slot["MELV"].append(r["MELV"])
+            slot["MERP"].append(r["MERP"])
+            slot["runs"].append(run["name"])
+    if baseline_from is not None:
+        by_method.setdefault(BASELINE, [baseline_from])
+    records = []
+    for (method, split, task, case), v in values.items():
+        rec = {"method": method, "split": split, "task": task, "case": case, "seeds": len(v["MELV"]),
+               "runs": v["runs"]}
+        for m in ("MELV", "MERP"):
+            arr = np.asarray(v[m])
+            rec.update({m: float(np.median(arr)), f"{m}_min": float(arr.min()), f"{m}_max": float(arr.max()),
+                        f"{m}_values": [float(x) for x in arr]})
+        records.append(rec)
+    all_keys = {(r["split"], r["task"], r["case"]) for r in records}
+    missing = {}
+    for method in by_method:
+        have = {_key(r) for r in records if r["method"] == method}
+        gaps = sorted(all_keys - have)
+        if gaps:
+            missing[method] = [f"{s}/{t}/{c}" for s, t, c in gaps]
+    summary = {}
+    for method in by_method:
+        for split in sorted({r["split"] for r in records}):
+            sel = [r for r in records if r["method"] == method and r["split"] == split]
+            if sel:
+                summary.setdefault(method, {})[split] = {
+                    "MELV_mean_of_medians": float(np.mean([r["MELV"] for r in sel])),
+                    "MERP_mean_of_medians": float(np.mean([r["MERP"] for r in sel])),
+                    "cells": len(sel)}
+    return {"methods": list(by_method), "runs": by_method, "records": records, "summary": summary,
+            "missing": missing}
+
+
+def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
+    splits, cases = {}, {}
+    for run in runs:
+        for split, tasks in run["results"]["splits"].items():
+            splits.setdefault(split, [])
+            splits[split] += [t for t in tasks if t not in splits[split]]
+        cases.update(run["results"]["cases"])
+    return splits, cases
+
+
+def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: list[str]) -> list[str]:
+    """Run each recipe for each seed (skipping finished runs); returns the run folders.
+
+    Seed-major order: every method's first seed comes before any second seed, so a
+    comparison cut short still covers every method."""
+    jobs, dirs = [], []
+    for seed in seeds:
+        for recipe in recipes:
+            name = f"{recipe}__{preset}__seed{seed}"
+            dirs.append(os.path.join(runs_dir, name))
+            if os.path.isfile(os.path.join(runs_dir, name, "results.json")):
+                continue
+            cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
+                   "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
+            if recipe != "ref_only":
+                cmd += ["--logger", "csv"]
+            jobs.append((name, cmd))
+    os.makedirs(runs_dir, exist_ok=True)
+    running: list[tuple[str, subprocess.Popen, float]] = []
+    while jobs or running:
+        while jobs and len(running) < parallel:
+            name, cmd = jobs.pop(0)
+            log = open(os.path.join(runs_dir, f"{name}.log"), "w")
+            running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT),
+                            time.time()))
+            print(f"started {name}", flush=True)
+        time.sleep(2)
+        for item in list(running):
+            name, proc, start = item
+            if proc.poll() is not None:
+                running.remove(item)
+                status = "done" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
+                print(f"{status} {name} in {(time.time() - start) / 60:.1f} min", flush=True)
+    return [d for d in dirs if os.path.isfile(os.path.join(d, "results.json"))]
+
+
+def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dict:
+    from pipeline.compare_inference import inference_table
+
+    runs = [load_run(d) for d in run_dirs]
+    result = aggregate(runs)
+    splits, cases = _splits_and_cases(runs)
+    result.update({"splits": splits, "cases": cases, "run_dirs": [os.path.abspath(d) for d in run_dirs]})
+    result["inference"] = inference_table(runs, calls=inference_calls)
+    os.makedirs(out, exist_ok=True)
+    plot_fig3({"records": result["records"], "cases": cases, "splits": splits},
+              os.path.join(out, "fig3_bars.png"), "Methods over training seeds: median, min-max bars")
+    plot_learning(runs, os.path.join(out, "fig4_learning.png"))
+    plot_boxes(result["records"], splits, os.path.join(out, "fig6_boxes.png"))
+    with open(os.path.join(out, "inference.md"), "w") as f:
+        f.write(inference_markdown(result["inference"]))
+    tmp = os.path.join(out, "comparison.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(result, f, indent=2)
+    os.replace(tmp, os.path.join(out, "comparison.json"))
+    return result
+
+
+def inference_markdown(table: dict) -> str:
+    lines = ["| method | median (ms) | 25th-75th percentile (ms) | what one step runs |", "|---|---|---|---|"]
+    for method, r in table.items():
+        spread = f"{r['p25_ms']:.3f}-{r['p75_ms']:.3f}"
+        lines.append(f"| {method} | {r['median_ms']:.3f} | {spread} | {r['step']} |")
+    return "\n".join(lines) + "\n"
+
+
+def format_summary(result: dict) -> str:
+    lines = []
+    for method, splits in result["summary"].items():
+        seeds = len(result["runs"][method])
+        for split, v in splits.items():
+            lines.append(f"{method:16} {split:5} MELV {v['MELV_mean_of_medians']:.3f} "
+                         f"MERP {v['MERP_mean_of_medians']:.3f} ({v['cells']} cells, {seeds} runs)")
+    for method, gaps in result["missing"].items():
+        lines.append(f"MISSING for {method}: {', '.join(gaps)}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = ArgumentParser(prog="python -m pipeline.compare", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", nargs="*", default=[], help="run folders to compare")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--train", action="store_true", help="run the recipes first (see --recipes)")
+    parser.add_argument("--recipes", nargs="+", default=list(RECIPES))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--preset", default="quick")
+    parser.add_argument("--parallel", type=int, default=2, help="recipe processes at a time")
+    parser.add_argument("--runs-dir", default="runs/comparison")
+    parser.add_argument("--inference-calls", type=int, default=300)
+    args = parser.parse_args(argv)
+    try:
+        unknown = [r for r in args.recipes if r not in RECIPES]
+        if unknown:
+            raise CliError(f"unknown recipes {unknown}; valid choices: {', '.join(RECIPES)}")
+        if args.parallel < 1:
+            raise CliError("--parallel must be a positive integer")
+        dirs = list(args.runs)
+        if args.train:
+            dirs += train_all(args.recipes, args.seeds, args.preset, args.parallel, args.runs_dir, [])
+        if not dirs:
+            raise CliError("no runs to compare; give --runs DIR ... or --train")
+        result = compare(dirs, args.out, inference_calls=args.inference_calls)
+    except BAD_INPUT as err:
+        return fail(err)
+    print(format_summary(result))
+    print(f"wrote {args.out}/comparison.json, fig3_bars.png, fig4_learning.png, fig6_boxes.png, inference.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,90 @@
+"""Table V: one policy step per method on this CPU, measured in one run, eager torch, one thread.
+
+A step is what each method computes every 50 Hz step from the state it reads: the
+RAG and the actor (joint residual), the RAG's foot targets, the actor and IK
+(foothold), the actor alone (NoRef), the RAG alone (Ref-Only). Methods are
+interleaved round by round so that load on the shared machine hits all alike.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import torch
+
+from pipeline.gait import ReferenceGait, inverse_kinematics
+from pipeline.robots import make_robot
+
+TROT = (np.array([1.0, 0.0, 0.0, 1.0]), np.array([0.0, 1.0, 1.0, 0.0]))
+
+
+def _step_fn(run: dict):
+    from pipeline.run import agent_from_checkpoint
+
+    config = run["config"]
+    robot = make_robot(config.get("robot", "a1"), config.get("urdf"))
+    gait = ReferenceGait(robot)
+    counter = [0]
+
+    def rag_update():
+        counter[0] += 1
+        gait.update(TROT[(counter[0] // 10) % 2])
+
+    ckpt = os.path.join(run["path"], "checkpoints", "last.pt")
+    if not os.path.isfile(ckpt):
+        def ref_only():
+            rag_update()
+            return gait.command()
+        return ref_only, "RAG"
+    agent, _, _ = agent_from_checkpoint(ckpt)
+    actor = agent.deterministic_actor().eval()
+    obs, z = torch.zeros(1, 37), torch.zeros(1, agent.config.latent_dim)
+    residual = config.get("residual", "joint")
+
+    def act():
+        with torch.inference_mode():
+            return actor(obs, z)[0].numpy()
+
+    if residual == "standing":
+        return (lambda: robot.standing_pose + act()), "actor"
+    if residual == "foothold":
+        def foothold():
+            rag_update()
+            return inverse_kinematics(gait.foot_targets() + act().reshape(4, 3), robot)
+        return foothold, "RAG feet + actor + IK"
+
+    def joint():
+        rag_update()
+        return gait.command() + act()
+    return joint, "RAG + actor"
+
+
+def inference_table(runs: list[dict], *, calls: int = 300, rounds: int = 5) -> dict:
+    first = {}
+    for run in runs:
+        first.setdefault(run["method"], run)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        fns = {method: _step_fn(run) for method, run in first.items()}
+        samples = {m: [] for m in fns}
+        for fn, _ in fns.values():
+            for _ in range(30):
+                fn()
+        for _ in range(rounds):
+            for method, (fn, _) in fns.items():
+                for _ in range(calls):
+                    start = time.perf_counter()
+                    fn()
+                    samples[method].append(time.perf_counter() - start)
+    finally:
+        torch.set_num_threads(threads)
+    out = {}
+    for method, s in samples.items():
+        ms = 1e3 * np.asarray(s)
+        out[method] = {"median_ms": float(np.median(ms)), "p25_ms": float(np.percentile(ms, 25)),
+                       "p75_ms": float(np.percentile(ms, 75)), "calls": len(ms), "step": fns[method][1],
+                       "run": first[method]["name"]}
+    return out

@@ -1,0 +1,32 @@
+"""Foothold+MetaRL: meta-SAC correcting the RAG's foot targets in Cartesian
+space, q* = IK(p_ref + a) (section IV-B).
+
+    python recipes/foothold_meta_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from recipes.meta_sac import cli  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "foothold_meta_sac"
+    method: str = "Foothold+MetaRL"
+    residual: str = "foothold"  # FootholdResidual instead of RAGResidual
+    residual_bound: float = 0.04
+    """m per foot axis: about what the method's 0.15 rad moves a foot on a 0.2 m link
+    (chosen before any run)."""
+
+
+if __name__ == "__main__":
+    cli(Config)

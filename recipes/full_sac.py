@@ -1,0 +1,31 @@
+"""Ref+FullSAC: SAC on the RAG residual without the context encoder,
+trained on all 8 forward tasks (domain randomization: it sees the test tasks too).
+
+    python recipes/full_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from recipes.meta_sac import cli  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "full_sac"
+    method: str = "Ref+FullSAC"
+    use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
+    task_sampling: str = "random"  # each reset draws a task ...
+    train_tasks: str = "all"  # ... from the train and the test tasks
+
+
+if __name__ == "__main__":
+    cli(Config)

@@ -1,0 +1,32 @@
+"""NoRef+MetaRL: meta-SAC without the RAG, q* = q_init + a with q_init the
+standing pose (section IV-B).
+
+    python recipes/noref_meta_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from recipes.meta_sac import cli  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "noref_meta_sac"
+    method: str = "NoRef+MetaRL"
+    residual: str = "standing"  # StandingResidual instead of RAGResidual
+    residual_bound: float = 0.8
+    """rad. The policy makes the whole gait, so far wider than the method's 0.15 (chosen
+    before any run, from the A1 trot's joint ranges, about +-0.5 rad around standing)."""
+
+
+if __name__ == "__main__":
+    cli(Config)

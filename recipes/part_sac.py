@@ -1,0 +1,30 @@
+"""Ref+PartSAC: SAC on the RAG residual without the context encoder,
+trained on the 4 training tasks (domain randomization over them).
+
+    python recipes/part_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from recipes.meta_sac import cli  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "part_sac"
+    method: str = "Ref+PartSAC"
+    use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
+    task_sampling: str = "random"  # each reset draws one of the training tasks
+
+
+if __name__ == "__main__":
+    cli(Config)

@@ -1,0 +1,32 @@
+"""REDQ: TorchRL's REDQLoss (10 critics, a random 2 in each target) on the RAG
+residual, no context encoder, domain randomization over all 8 forward tasks.
+
+    python recipes/redq.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from recipes.meta_sac import cli  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "redq"
+    method: str = "REDQ"
+    use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
+    task_sampling: str = "random"
+    train_tasks: str = "all"
+    loss: str = "redq"  # the one swap against full_sac.py
+
+
+if __name__ == "__main__":
+    cli(Config)

@@ -1,0 +1,119 @@
+"""Baseline and ablation recipes: each smoke preset end to end, and the comparison harness."""
+
+import importlib
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+meta = importlib.import_module("recipes.meta_sac")
+VARIANTS = {"part_sac": "Ref+PartSAC", "full_sac": "Ref+FullSAC", "redq": "REDQ",
+            "noref_meta_sac": "NoRef+MetaRL", "foothold_meta_sac": "Foothold+MetaRL"}
+
+
+def _variant(name):
+    return importlib.import_module(f"recipes.{name}")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("variants")
+    out = {}
+    for name in VARIANTS:
+        argv = ["--preset", "smoke", "--runs-dir", str(tmp), "--run-name", name]
+        cfg = meta.parse(argv, _variant(name).Config)
+        out[name] = meta.main(cfg)
+    ref = importlib.import_module("recipes.ref_only")
+    out["ref_only"] = ref.main(ref.parse(["--preset", "smoke", "--runs-dir", str(tmp), "--run-name", "ref"]))
+    return out
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_variant_smoke_run_reports_its_method_on_every_task(runs, name):
+    results = json.loads((Path(runs[name]["run_dir"]) / "results.json").read_text())
+    assert results["method"] == VARIANTS[name]
+    cells = {(r["task"], r["case"]) for r in results["records"] if r["method"] == VARIANTS[name]}
+    assert len(cells) == 16  # 8 forward tasks x 2 cases
+    assert (Path(runs[name]["run_dir"]) / "checkpoints" / "last.pt").is_file()
+    assert runs[name]["updates"] > 0
+
+
+def test_variants_differ_in_what_they_claim(runs):
+    configs = {n: json.loads((Path(r["run_dir"]) / "config.json").read_text()) for n, r in runs.items()}
+    assert configs["full_sac"]["train_tasks"] == "all" and configs["part_sac"]["train_tasks"] == "train"
+    assert not configs["redq"]["use_context"] and configs["redq"]["loss"] == "redq"
+    assert configs["noref_meta_sac"]["residual"] == "standing"
+    assert configs["foothold_meta_sac"]["residual"] == "foothold"
+    no_ctx = json.loads((Path(runs["part_sac"]["run_dir"]) / "results.json").read_text())
+    assert no_ctx["recognizer"]["accuracy"] is None  # no selection module: nothing predicted
+
+
+def test_redq_trains_the_shared_actor():
+    from tensordict import TensorDict
+
+    from pipeline.agent import Agent, AgentConfig
+    from pipeline.redq import REDQAgentLoss
+
+    torch.manual_seed(0)
+    agent = Agent(AgentConfig(actor_hidden=(16,), critic_hidden=(16,), encoder_hidden=(8,),
+                              recognizer_hidden=(8,)))
+    loss = REDQAgentLoss(actor=agent.actor, qvalue=agent.qvalue, latent_dim=5)
+    optim = torch.optim.Adam(loss.parameters(), lr=1e-2)
+    before = [p.clone() for p in agent.actor.parameters()]
+    t, b = 2, 8
+    flags = torch.zeros(t, b, 1, dtype=torch.bool)
+    def obs():
+        return {"observation": torch.randn(t, b, 37), "observation_actor": torch.randn(t, b, 37)}
+
+    batch = TensorDict({**obs(), "action": 0.1 * torch.randn(t, b, 12),
+                        "next": {**obs(), "reward": torch.randn(t, b, 1), "done": flags,
+                                 "terminated": flags}},
+                       [t, b])
+    out = loss(batch, None, None)
+    optim.zero_grad()
+    (out["loss_qvalue"] + out["loss_actor"] + out["loss_alpha"]).backward()
+    optim.step()
+    assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters()))
+
+
+def test_compare_builds_json_and_every_plot(runs, tmp_path):
+    from pipeline.compare import compare
+
+    dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
+    result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
+    for name in ("comparison.json", "fig3_bars.png", "fig4_learning.png", "fig6_boxes.png", "inference.md"):
+        assert (tmp_path / "cmp" / name).is_file(), name
+    assert set(result["methods"]) == {"Ref-Only", "Ref+PartSAC", "Foothold+MetaRL"}
+    rec = next(r for r in result["records"] if r["method"] == "Ref+PartSAC" and r["task"] == "HL_knee")
+    assert rec["seeds"] == 1 and rec["MELV_min"] <= rec["MELV"] <= rec["MELV_max"]
+    assert result["missing"] == {} and set(result["inference"]) == set(result["methods"])
+
+
+def test_compare_reports_a_method_missing_a_task(runs, tmp_path):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    src = Path(runs["redq"]["run_dir"])
+    (broken / "config.json").write_text((src / "config.json").read_text())
+    results = json.loads((src / "results.json").read_text())
+    results["records"] = [r for r in results["records"]
+                          if not (r["task"] == "HR_knee" and r["method"] == "REDQ")]
+    (broken / "results.json").write_text(json.dumps(results))
+    proc = subprocess.run([sys.executable, "-m", "pipeline.compare", "--runs", runs["ref_only"]["run_dir"],
+                           str(broken), "--out", str(tmp_path / "cmp"), "--inference-calls", "2"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "MISSING for REDQ: test/HR_knee/one, test/HR_knee/two" in proc.stdout
+    missing = json.loads((tmp_path / "cmp" / "comparison.json").read_text())["missing"]
+    assert missing == {"REDQ": ["test/HR_knee/one", "test/HR_knee/two"]}
+
+
+def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "pipeline.compare", "--runs", str(tmp_path), "--out",
+                           str(tmp_path / "o")], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "has no config.json" in proc.stderr and "Traceback" not in proc.stderr
