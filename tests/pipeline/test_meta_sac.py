@@ -136,3 +136,27 @@ def test_q_loss_is_eq4_with_both_nets_on_the_whole_batch():
             errors.append((q - target).pow(2).mean())
     assert torch.allclose(got, sum(errors) / 2, atol=1e-6)
     assert not torch.allclose(errors[0], errors[1])  # two different nets, not one counted twice
+
+
+def test_recognizer_trains_the_encoder_only_when_asked():
+    torch.manual_seed(0)
+    agent = Agent(SMALL)
+    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                       recognizer=agent.recognizer, recognizer_trains_encoder=True)
+    out = loss(_batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1]))
+    out["loss_recognizer"].backward(retain_graph=True)
+    assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.encoder))
+    agent.zero_grad()
+    (out["loss_actor"] + out["loss_value"]).backward()  # the actor and V still see z detached
+    assert all(g is None or g.abs().sum() == 0 for g in _grads(agent.encoder))
+
+
+def test_without_context_z_is_zero_and_the_encoder_gets_nothing():
+    torch.manual_seed(0)
+    agent = Agent(SMALL)
+    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                       recognizer=agent.recognizer, use_context=False)
+    out = loss(_batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1]))
+    total_loss(out).backward()
+    assert all(g is None for g in _grads(agent.encoder)) and float(out["loss_kl"]) == 0.0
+    assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.actor))
