@@ -1,6 +1,7 @@
 #!/bin/bash
 # The ONNX deploy loop on Fig. 3's 16 cells (8 joints x 2 cases), seeds 0-2, 10 s each:
-# default (Butterworth 2nd order at 20 Hz + linear ramp to 1000 Hz) and without the filter.
+# default (Butterworth 2nd order at 20 Hz + linear ramp to 1000 Hz), without the filter, and
+# with neither (each command held over the substeps, as in training).
 # Compare with the eager-torch evaluation of the same checkpoint (results.json of the run).
 set -e
 cd "$(dirname "$0")/../.."
@@ -14,6 +15,8 @@ for seed in 0 1 2; do
         --out runs/deploy-eval/filter-$task-$seed > /dev/null 2>&1
     .venv/bin/python -m pipeline.deploy --onnx "$ONNX" --stuck $task --seconds 10 --seed $seed --no-filter \
         --out runs/deploy-eval/nofilter-$task-$seed > /dev/null 2>&1
+    .venv/bin/python -m pipeline.deploy --onnx "$ONNX" --stuck $task --seconds 10 --seed $seed --no-filter \
+        --no-interpolation --out runs/deploy-eval/hold-$task-$seed > /dev/null 2>&1
   done
 done
 echo done
