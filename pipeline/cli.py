@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
 import sys
 
@@ -65,4 +67,23 @@ def preset_config(config_class: type, presets: dict[str, dict], argv: list[str])
             preset = arg.split("=", 1)[1] if "=" in arg else (argv[i + 1] if i + 1 < len(argv) else "")
     if preset not in presets:
         raise CliError(f"unknown preset {preset!r}; valid choices: {', '.join(presets)}")
-    return tyro.cli(config_class, args=argv, default=config_class(preset=preset, **presets[preset]))
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            return tyro.cli(config_class, args=argv, default=config_class(preset=preset, **presets[preset]))
+    except SystemExit as exit_:
+        if exit_.code in (0, None):  # --help
+            raise
+        raise CliError(_one_line(captured.getvalue())) from None
+
+
+def _one_line(tyro_error: str) -> str:
+    """tyro's boxed error, reduced to its title and first line (one line, as every CLI here)."""
+    lines = [ln.strip(" │╭╮╰╯─") for ln in tyro_error.splitlines()]
+    lines = [ln.strip() for ln in lines if ln.strip()]
+    title = next((ln for ln in lines if not ln.startswith(("For full", "Argument"))), "bad arguments")
+    detail = next((ln for ln in lines[1:] if ln != title), "")
+    if detail.lower().startswith(title.lower()):
+        title = ""
+    text = f"{title.lower()}: {detail}" if title and detail else (detail or title)
+    return f"{text}; run with --help for the valid values"

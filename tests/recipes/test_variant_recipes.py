@@ -117,3 +117,14 @@ def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "pipeline.compare", "--runs", str(tmp_path), "--out",
                            str(tmp_path / "o")], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "has no config.json" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("args, expected", [(["--total-frames", "abc"], "error parsing --total-frames"),
+                                            (["--no-such-flag"], "unrecognized options: --no-such-flag")])
+def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
+    proc = subprocess.run([sys.executable, str(ROOT / "recipes" / "part_sac.py"), "--preset", "smoke",
+                           "--runs-dir", str(tmp_path / "runs"), *args],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
+    assert proc.returncode == 2 and len(lines) == 1 and expected in lines[0].lower(), proc.stderr
+    assert not (tmp_path / "runs").exists()
