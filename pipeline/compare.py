@@ -179,6 +179,9 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dic
 def inference_markdown(table: dict) -> str:
     lines = ["| method | median (ms) | 25th-75th percentile (ms) | what one step runs |", "|---|---|---|---|"]
     for method, r in table.items():
+        if r["median_ms"] is None:
+            lines.append(f"| {method} | - | - | {r['step']} |")
+            continue
         spread = f"{r['p25_ms']:.3f}-{r['p75_ms']:.3f}"
         lines.append(f"| {method} | {r['median_ms']:.3f} | {spread} | {r['step']} |")
     return "\n".join(lines) + "\n"

@@ -20,6 +20,11 @@ from pipeline.robots import make_robot
 TROT = (np.array([1.0, 0.0, 0.0, 1.0]), np.array([0.0, 1.0, 1.0, 0.0]))
 
 
+def _checkpoint(run: dict) -> str | None:
+    path = os.path.join(run["path"], "checkpoints", "last.pt")
+    return path if os.path.isfile(path) else None
+
+
 def _step_fn(run: dict):
     from pipeline.run import agent_from_checkpoint
 
@@ -32,8 +37,11 @@ def _step_fn(run: dict):
         counter[0] += 1
         gait.update(TROT[(counter[0] // 10) % 2])
 
-    ckpt = os.path.join(run["path"], "checkpoints", "last.pt")
-    if not os.path.isfile(ckpt):
+    ckpt = _checkpoint(run)
+    if ckpt is None:
+        if run["method"] != "Ref-Only":
+            return None, "not measured: the run has no checkpoints/last.pt"
+
         def ref_only():
             rag_update()
             return gait.command()
@@ -63,12 +71,15 @@ def _step_fn(run: dict):
 
 def inference_table(runs: list[dict], *, calls: int = 300, rounds: int = 5) -> dict:
     first = {}
-    for run in runs:
-        first.setdefault(run["method"], run)
+    for run in runs:  # each method's first run, preferring one with a checkpoint
+        current = first.get(run["method"])
+        if current is None or (_checkpoint(run) and not _checkpoint(current)):
+            first[run["method"]] = run
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        fns = {method: _step_fn(run) for method, run in first.items()}
+        built = {method: _step_fn(run) for method, run in first.items()}
+        fns = {m: f for m, f in built.items() if f[0] is not None}
         samples = {m: [] for m in fns}
         for fn, _ in fns.values():
             for _ in range(30):
@@ -81,7 +92,8 @@ def inference_table(runs: list[dict], *, calls: int = 300, rounds: int = 5) -> d
                     samples[method].append(time.perf_counter() - start)
     finally:
         torch.set_num_threads(threads)
-    out = {}
+    out = {m: {"median_ms": None, "p25_ms": None, "p75_ms": None, "calls": 0, "step": f[1],
+               "run": first[m]["name"]} for m, f in built.items() if f[0] is None}
     for method, s in samples.items():
         ms = 1e3 * np.asarray(s)
         out[method] = {"median_ms": float(np.median(ms)), "p25_ms": float(np.percentile(ms, 25)),

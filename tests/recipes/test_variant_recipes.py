@@ -128,3 +128,16 @@ def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
     assert proc.returncode == 2 and len(lines) == 1 and expected in lines[0].lower(), proc.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
+    import shutil
+
+    from pipeline.compare import compare
+
+    bare = tmp_path / "bare"
+    shutil.copytree(runs["part_sac"]["run_dir"], bare, ignore=shutil.ignore_patterns("checkpoints"))
+    result = compare([runs["ref_only"]["run_dir"], str(bare)], str(tmp_path / "cmp"), inference_calls=2)
+    assert result["inference"]["Ref+PartSAC"]["median_ms"] is None
+    assert result["inference"]["Ref-Only"]["median_ms"] > 0
+    assert "not measured" in (tmp_path / "cmp" / "inference.md").read_text()
