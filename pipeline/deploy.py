@@ -31,16 +31,25 @@ from pipeline.noise import std_vector
 from pipeline.robots import JOINT_NAMES, LEGS, make_robot
 from pipeline.sim import QuadrupedSim, SimConfig
 
-FORMAT = "motorstuck/deploy/1"  # the same string as pipeline.export.FORMAT (which imports torch)
+FORMAT = "motorstuck/deploy/1"
+"""``deploy.json``'s format tag; ``pipeline.export`` writes it (export imports torch, this file not)."""
 CONTROL_HZ = 50.0
+
+
+def session(path: str):
+    """One intra-op thread: a 50 Hz loop of small graphs gains nothing from a thread pool."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = 1
+    options.inter_op_num_threads = 1
+    return ort.InferenceSession(path, options, providers=["CPUExecutionProvider"])
 
 
 class OnnxPolicy:
     """The three exported graphs of a directory, checked against its ``deploy.json``."""
 
     def __init__(self, directory: str):
-        import onnxruntime as ort
-
         path = os.path.join(directory, "deploy.json")
         if not os.path.isdir(directory):
             raise CliError(f"--onnx {directory} is not a directory; valid: the output of pipeline.export")
@@ -53,14 +62,11 @@ class OnnxPolicy:
             raise CliError(f"{path} is not valid JSON ({err})") from None
         if not isinstance(self.config, dict) or self.config.get("format") != FORMAT:
             raise CliError(f"{path} is not a {FORMAT} file; valid: a directory written by pipeline.export")
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = 1
-        options.inter_op_num_threads = 1
         self.sessions = {}
         for name, spec in self.config["graphs"].items():
             file = os.path.join(directory, spec["file"])
             try:
-                sess = ort.InferenceSession(file, options, providers=["CPUExecutionProvider"])
+                sess = session(file)
             except Exception as err:  # onnxruntime raises its own classes for every kind of bad file
                 raise CliError(f"{file} is not a loadable ONNX graph ({type(err).__name__})") from None
             inputs = [i.name for i in sess.get_inputs()]

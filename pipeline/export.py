@@ -33,11 +33,11 @@ from pipeline import keys
 from pipeline.buffers import transition_dim
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
 from pipeline.command_filter import FilterConfig
+from pipeline.deploy import FORMAT, session
 from pipeline.gait import GaitParams
 from pipeline.noise import TABLE_III_STD
 from pipeline.robots import JOINT_NAMES, LEGS
 
-FORMAT = "motorstuck/deploy/1"
 OPSET = 17
 PARITY_TOL = 1e-5
 GRAPHS = {
@@ -68,14 +68,6 @@ def example_inputs(agent, batch: int = 3, context: int = 7, seed: int = 0) -> di
     return {"encoder": (torch.randn(context, transition_dim(), generator=g),),
             "recognizer": (torch.randn(batch, z, generator=g),),
             "actor": (torch.randn(batch, keys.STATE_DIM, generator=g), torch.randn(batch, z, generator=g))}
-
-
-def session(path: str) -> ort.InferenceSession:
-    """One intra-op thread: a 50 Hz loop of small graphs gains nothing from a thread pool."""
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = 1
-    options.inter_op_num_threads = 1
-    return ort.InferenceSession(path, options, providers=["CPUExecutionProvider"])
 
 
 def parity(modules: dict[str, nn.Module], sessions: dict[str, ort.InferenceSession],
