@@ -7,8 +7,9 @@
 Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
 ``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
 every recipe at the preset for each seed, ``--parallel`` processes at a time, and
-skips a run whose ``results.json`` exists, so a killed comparison resumes where it
-stopped. Writes into DIR:
+skips a run whose ``results.json`` exists; a run killed before it finished resumes
+from its ``checkpoints/last.pt``, so a killed comparison loses only the work since
+each run's last checkpoint. Writes into DIR:
 
 * ``comparison.json``: per method, task, split and case, MELV and MERP over training
   seeds (median, min, max, values); the runs behind each method; what is missing;
@@ -118,32 +119,47 @@ def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
     return splits, cases
 
 
+def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[str],
+                threads: int = 0) -> list[str]:
+    """The command that trains one recipe at one seed, with ``threads`` torch threads
+    (0: the recipe's default); resumes from the run's last checkpoint when an earlier,
+    killed attempt left one."""
+    name = f"{recipe}__{preset}__seed{seed}"
+    cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
+           "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
+    if recipe != "ref_only":
+        cmd += ["--logger", "csv"] + (["--torch-threads", str(threads)] if threads else [])
+        checkpoint = os.path.join(runs_dir, name, "checkpoints", "last.pt")
+        if os.path.isfile(checkpoint):
+            cmd += ["--resume", checkpoint]
+    return cmd
+
+
 def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: list[str]) -> list[str]:
     """Run each recipe for each seed (skipping finished runs); returns the run folders.
 
     Seed-major order: every method's first seed comes before any second seed, so a
     comparison cut short still covers every method."""
     jobs, dirs = [], []
+    # Share the cores: oversubscribed torch threads spin-wait (two 2-thread runs on 2
+    # cores went from 2.5 to 27 s per round).
+    threads = max(1, min(2, (os.cpu_count() or 1) // parallel)) if parallel > 1 else 0
     for seed in seeds:
         for recipe in recipes:
             name = f"{recipe}__{preset}__seed{seed}"
             dirs.append(os.path.join(runs_dir, name))
             if os.path.isfile(os.path.join(runs_dir, name, "results.json")):
                 continue
-            cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
-                   "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
-            if recipe != "ref_only":
-                cmd += ["--logger", "csv"]
-            jobs.append((name, cmd))
+            jobs.append((name, job_command(recipe, seed, preset, runs_dir, extra, threads)))
     os.makedirs(runs_dir, exist_ok=True)
     running: list[tuple[str, subprocess.Popen, float]] = []
     while jobs or running:
         while jobs and len(running) < parallel:
             name, cmd = jobs.pop(0)
-            log = open(os.path.join(runs_dir, f"{name}.log"), "w")
+            log = open(os.path.join(runs_dir, f"{name}.log"), "a")  # a resumed run keeps its first log
             running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT),
                             time.time()))
-            print(f"started {name}", flush=True)
+            print(f"started {name}" + (" (resumed)" if "--resume" in cmd else ""), flush=True)
         time.sleep(2)
         for item in list(running):
             name, proc, start = item

@@ -136,6 +136,9 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 20
     """Rounds between checkpoints (and at the end)."""
+    torch_threads: int = 0
+    """Torch intra-op threads; 0 means min(2, CPU count). Give 1 per process when several
+    trainings share a 2-core machine: 2 threads each there ran 10x slower (spin-waits)."""
     logger: str = "wandb"
     """wandb (offline when no WANDB_API_KEY), csv or none."""
     runs_dir: str = "runs"
@@ -173,6 +176,8 @@ def validate(cfg: Config) -> None:
         raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
     if cfg.experiment not in ("forward", "diagonal"):
         raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
+    if cfg.torch_threads < 0:
+        raise CliError(f"torch_threads must be 0 (default) or a positive count, got {cfg.torch_threads}")
     if cfg.logger not in ("wandb", "csv", "none"):
         raise CliError(f"unknown logger {cfg.logger!r}; valid choices: wandb, csv, none")
     make_robot(cfg.robot, cfg.urdf)
@@ -183,7 +188,7 @@ def main(cfg: Config) -> dict:
     state = load_checkpoint(cfg.resume) if cfg.resume else None  # a bad file fails before any write
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
-    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    torch.set_num_threads(cfg.torch_threads or max(1, min(2, os.cpu_count() or 1)))
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
     tasks = list(splits["train"]) if cfg.train_tasks == "train" else [t for s in splits.values() for t in s]

@@ -141,3 +141,21 @@ def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
     assert result["inference"]["Ref+PartSAC"]["median_ms"] is None
     assert result["inference"]["Ref-Only"]["median_ms"] > 0
     assert "not measured" in (tmp_path / "cmp" / "inference.md").read_text()
+
+
+def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
+    import shutil
+
+    from pipeline.compare import job_command
+
+    name = "part_sac__smoke__seed0"
+    keep_checkpoint = shutil.ignore_patterns("results.json")
+    shutil.copytree(runs["part_sac"]["run_dir"], tmp_path / name, ignore=keep_checkpoint)
+    cmd = job_command("part_sac", 0, "smoke", str(tmp_path), [], threads=1)
+    assert cmd[cmd.index("--resume") + 1] == str(tmp_path / name / "checkpoints" / "last.pt")
+    assert cmd[cmd.index("--torch-threads") + 1] == "1"
+    assert "--resume" not in job_command("part_sac", 1, "smoke", str(tmp_path), [])
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    result = json.loads((tmp_path / name / "results.json").read_text())
+    assert result["method"] == "Ref+PartSAC"
