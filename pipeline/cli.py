@@ -21,6 +21,13 @@ class CliError(ValueError):
 BAD_INPUT = (CliError, FaultError, RobotError)
 
 
+def check_choices(cfg, choices: dict[str, tuple[str, ...]]) -> None:
+    """``CliError`` naming the first field of ``cfg`` whose value is not among its choices."""
+    for field, valid in choices.items():
+        if getattr(cfg, field) not in valid:
+            raise CliError(f"unknown {field} {getattr(cfg, field)!r}; valid choices: {', '.join(valid)}")
+
+
 def fail(err: Exception) -> int:
     print(f"error: {err}", file=sys.stderr)
     return EXIT_BAD_INPUT

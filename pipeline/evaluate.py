@@ -93,6 +93,15 @@ def relative_gain(results: dict, split: str = "test") -> dict[str, float]:
             "MERP_difference": meta["MERP"] - ref["MERP"]}
 
 
+def eval_metrics(results: dict) -> dict[str, float]:
+    """A run's fixed ``eval/*`` metric names: MELV and MERP per split and method, and on
+    forward runs the method's relative gain over Ref-Only on the test tasks."""
+    out = {f"eval/{k}/{m}": v[m] for k, v in results["summary"].items() for m in ("MELV", "MERP")}
+    if f"test/{BASELINE}" in results["summary"]:
+        out.update({f"eval/test/{k}": v for k, v in relative_gain(results).items()})
+    return out
+
+
 def format_table(results: dict) -> str:
     lines = [f"{'split':6} {'task':8} {'case':4} {'method':16} {'MELV':>13} {'MERP':>13}"]
     for r in sorted(results["records"], key=lambda r: (r["split"] != "train", r["task"], r["case"],

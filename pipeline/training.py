@@ -137,6 +137,27 @@ def set_rng_state(state: dict) -> None:
     random.setstate(state["python"])
 
 
+def snapshot(parts: dict, counters: dict, *, faults, log: MetricLog, timer: Timer, **extra) -> dict:
+    """A checkpoint's payload: each part's ``state_dict`` (agent, loss, optimizer, buffers),
+    the counters, the curriculum and its RNG, the global RNGs, the metric history and the
+    time spent so far."""
+    return {**{k: part.state_dict() for k, part in parts.items()}, **counters, **extra,
+            "fault_rng": faults.rng.bit_generator.state, "level": faults.level, "rng": rng_state(),
+            "history": dict(log.history), "timer": dict(timer.totals)}
+
+
+def restore(state: dict, parts: dict, *, faults, log: MetricLog, timer: Timer) -> tuple[int, int, int]:
+    """Load a ``snapshot`` into the parts; returns (frames, rounds, updates). Checkpoints
+    written before the timer was saved restart the time totals from zero."""
+    for k, part in parts.items():
+        part.load_state_dict(state[k])
+    faults.rng.bit_generator.state = state["fault_rng"]
+    set_rng_state(state["rng"])
+    log.history.update({k: list(v) for k, v in state["history"].items()})
+    timer.totals.update(state.get("timer", {}))
+    return state["frames"], state["rounds"], state["updates"]
+
+
 def save_checkpoint(path: str, payload: dict) -> None:
     """Atomic: a run killed while saving leaves the previous checkpoint intact."""
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)

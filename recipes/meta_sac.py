@@ -26,26 +26,26 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.agent import Agent  # noqa: E402
 from pipeline.buffers import TaskBuffers  # noqa: E402
-from pipeline.cli import BAD_INPUT, CliError, fail, preset_config  # noqa: E402
+from pipeline.cli import BAD_INPUT, CliError, check_choices, fail, preset_config  # noqa: E402
 from pipeline.env import EnvConfig  # noqa: E402
-from pipeline.evaluate import evaluate, format_table, relative_gain, write_results  # noqa: E402
+from pipeline.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
 from pipeline.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
+from pipeline.losses import LOSSES, make_loss, make_optimizer  # noqa: E402
 from pipeline.make_env import RESIDUALS, make_env  # noqa: E402
-from pipeline.meta_sac import MetaSACLoss, total_loss  # noqa: E402
+from pipeline.meta_sac import total_loss  # noqa: E402
 from pipeline.plots import plot_learning_curves  # noqa: E402
-from pipeline.redq import REDQAgentLoss  # noqa: E402
 from pipeline.robots import LEGS, make_robot  # noqa: E402
-from pipeline.run import RunSpec, task_splits  # noqa: E402
+from pipeline.run import TASK_SETS, RunSpec, task_splits  # noqa: E402
 from pipeline.training import (  # noqa: E402
     MetricLog,
     Timer,
     ZSource,
     load_checkpoint,
     make_collector,
-    rng_state,
+    restore,
     round_stats,
     save_checkpoint,
-    set_rng_state,
+    snapshot,
     store_round,
 )
 
@@ -167,19 +167,13 @@ def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
 
 
 def validate(cfg: Config) -> None:
-    choices = {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
-               "residual": RESIDUALS, "loss": ("meta_sac", "redq")}
-    for field, valid in choices.items():
-        if getattr(cfg, field) not in valid:
-            raise CliError(f"unknown {field} {getattr(cfg, field)!r}; valid choices: {', '.join(valid)}")
+    check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
+                        "residual": RESIDUALS, "loss": LOSSES, "experiment": TASK_SETS,
+                        "logger": ("wandb", "csv", "none")})
     if cfg.loss == "redq" and cfg.use_context:
         raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
-    if cfg.experiment not in ("forward", "diagonal"):
-        raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
     if cfg.torch_threads < 0:
         raise CliError(f"torch_threads must be 0 (default) or a positive count, got {cfg.torch_threads}")
-    if cfg.logger not in ("wandb", "csv", "none"):
-        raise CliError(f"unknown logger {cfg.logger!r}; valid choices: wandb, csv, none")
     make_robot(cfg.robot, cfg.urdf)
 
 
@@ -213,24 +207,12 @@ def main(cfg: Config) -> dict:
     legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
-    # Modules and loss.
-    agent = Agent(RunSpec(dataclasses.asdict(cfg)).agent_config())
-    if cfg.loss == "redq":
-        loss = REDQAgentLoss(actor=agent.actor, qvalue=agent.qvalue, latent_dim=cfg.latent_dim,
-                             gamma=cfg.gamma, alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
-                             action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale)
-    else:
-        loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
-                           recognizer=agent.recognizer, gamma=cfg.gamma, kl_weight=cfg.kl_weight,
-                           alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
-                           action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale,
-                           recognizer_trains_encoder=cfg.recognizer_trains_encoder,
-                           use_context=cfg.use_context)
+    # Modules, loss and optimizer.
+    spec = RunSpec(dataclasses.asdict(cfg))
+    agent = Agent(spec.agent_config())
+    loss = make_loss(cfg, agent)
     target_updater = loss.target_updater(cfg.tau)
-    actor_ids = {id(p) for p in agent.actor.parameters()}
-    optimizer = torch.optim.Adam([
-        {"params": [p for p in loss.parameters() if id(p) in actor_ids], "lr": cfg.actor_lr},
-        {"params": [p for p in loss.parameters() if id(p) not in actor_ids], "lr": cfg.lr}])
+    optimizer = make_optimizer(loss, agent.actor, lr=cfg.lr, actor_lr=cfg.actor_lr)
 
     # Collector (z first, then the actor) and per-task buffers.
     z_source = ZSource(n, cfg.latent_dim)
@@ -239,27 +221,17 @@ def main(cfg: Config) -> dict:
     buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
                           batch_size=cfg.batch_size, context_batch_size=cfg.context_batch_size)
 
-    log = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg))
-    frames, rounds, updates = 0, 0, 0
-    if state is not None:
-        agent.load_state_dict(state["agent"])
-        loss.load_state_dict(state["loss"])
-        optimizer.load_state_dict(state["optimizer"])
-        buffers.load_state_dict(state["buffers"])
-        frames, rounds, updates = state["frames"], state["rounds"], state["updates"]
-        faults.rng.bit_generator.state = state["fault_rng"]
-        set_rng_state(state["rng"])
-        log.history.update({k: list(v) for k, v in state["history"].items()})
+    log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), Timer()
+    parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
+    frames, rounds, updates = (restore(state, parts, faults=faults, log=log, timer=timer)
+                               if state is not None else (0, 0, 0))
 
     def checkpoint(path: str) -> None:
-        save_checkpoint(path, {
-            "config": dataclasses.asdict(cfg), "run_name": name, "agent": agent.state_dict(),
-            "loss": loss.state_dict(), "optimizer": optimizer.state_dict(),
-            "buffers": buffers.state_dict(), "frames": frames, "rounds": rounds, "updates": updates,
-            "fault_rng": faults.rng.bit_generator.state, "rng": rng_state(),
-            "history": dict(log.history), "level": faults.level})
+        counters = {"frames": frames, "rounds": rounds, "updates": updates}
+        save_checkpoint(path, snapshot(parts, counters, faults=faults, log=log, timer=timer,
+                                       config=dataclasses.asdict(cfg), run_name=name))
 
-    timer, frames_per_round = Timer(), 2 * n * cfg.steps_per_phase
+    frames_per_round = 2 * n * cfg.steps_per_phase
     total_rounds = -(-cfg.total_frames // frames_per_round)
     bar = tqdm(total=total_rounds, initial=rounds, desc=f"{cfg.recipe} rounds", dynamic_ncols=True)
     first_losses = None
@@ -309,16 +281,12 @@ def main(cfg: Config) -> dict:
 
     # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method.
     agent.eval()
-    spec = RunSpec(dataclasses.asdict(cfg))
     results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
     results.update({"run": name, "frames": frames, "updates": updates,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")
-    eval_metrics = {f"eval/{k}/{m}": v[m] for k, v in results["summary"].items() for m in ("MELV", "MERP")}
-    if "test" in splits:
-        eval_metrics.update({f"eval/test/{k}": v for k, v in relative_gain(results).items()})
-    log.log(eval_metrics, frames)
+    log.log(eval_metrics(results), frames)
     log.close()
     print(format_table(results))
     return {"run_dir": run_dir, "frames": frames, "rounds": rounds, "updates": updates,

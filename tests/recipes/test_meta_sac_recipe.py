@@ -65,6 +65,20 @@ def test_resume_continues_the_counters(smoke_run, tmp_path):
         assert resumed[key] == smoke_run[key], key
 
 
+def test_resume_continues_the_time_totals(tmp_path):
+    from pipeline.training import load_checkpoint, save_checkpoint
+
+    part = _run(tmp_path, "part", "--total-frames", "240")
+    path = str(Path(part["run_dir"]) / "checkpoints/last.pt")
+    state = load_checkpoint(path)
+    assert set(state["timer"]) == {"collect", "update"}
+    state["timer"] = {"collect": 1000.0, "update": 2000.0}  # marks the totals so they are traceable
+    save_checkpoint(path, {k: v for k, v in state.items() if k != "format"})
+    resumed = _run(tmp_path, "resumed", "--resume", path)
+    wall = resumed["results"]["wall_s"]
+    assert 1000.0 < wall["collect"] < 1100.0 and 2000.0 < wall["update"] < 2100.0
+
+
 def test_evaluate_and_rollout_from_the_checkpoint(smoke_run, tmp_path):
     from pipeline import evaluate, rollout
 
