@@ -1,5 +1,6 @@
 """The deploy loop's command path (section IV-F): a causal low-pass on the policy's
-output at the control rate, then linear interpolation up to the motor rate. Torch-free.
+output at the control rate (here), then linear interpolation up to the motor rate
+(``pipeline.sim.interpolate``). Torch-free.
 
 Decision: the filter acts on the residual only, not on the RAG's reference. The
 paper filters "the policy network's output" (Fig. 2); filtering the reference as
@@ -61,9 +62,3 @@ class ButterworthFilter:
         """The design's complex frequency response at ``freqs_hz``."""
         _, h = signal.sosfreqz(self.sos, worN=np.asarray(freqs_hz, dtype=np.float64), fs=self.rate_hz)
         return h
-
-
-def interpolate(previous: np.ndarray, target: np.ndarray, substeps: int) -> np.ndarray:
-    """(substeps, n) commands from ``previous`` to ``target``: the last row is ``target``."""
-    frac = np.arange(1, substeps + 1, dtype=np.float64)[:, None] / substeps
-    return previous[None, :] + frac * (np.asarray(target) - previous)[None, :]

@@ -15,6 +15,7 @@ Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
@@ -23,7 +24,7 @@ import numpy as np
 
 from pipeline import keys
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail, finite_float
-from pipeline.command_filter import ButterworthFilter, FilterConfig, interpolate
+from pipeline.command_filter import ButterworthFilter, FilterConfig
 from pipeline.env_config import EnvConfig, make_gait
 from pipeline.episode import STEP_ARRAYS, episode_record, write_outputs
 from pipeline.faults import Fault, parse_stuck, reference_leg_avoiding
@@ -112,7 +113,9 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
                noise: bool = True, adapt: bool = True,
                true_leg: str | None = None) -> tuple[dict[str, np.ndarray], dict]:
     """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``."""
-    sim = QuadrupedSim(robot, env_config.sim, seed=seed)
+    # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
+    # with it sees the same command path here.
+    sim = QuadrupedSim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
     gait = make_gait(robot, env_config, ref_leg=policy.config.get("initial_reference_leg", "FL"))
     rng = np.random.default_rng(seed)
     std = std_vector().astype(np.float32) if noise else np.zeros(keys.STATE_DIM, dtype=np.float32)
@@ -126,8 +129,6 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     gait.reset()
     start = np.asarray(state[keys.BASE_POS]).copy()
     obs, z = sense(state), np.zeros(policy.latent_dim, dtype=np.float32)
-    previous = np.clip(state[keys.Q_CMD], robot.joint_lower, robot.joint_upper)
-    repeat = env_config.sim.action_repeat
     context, adaptation = [], None
     rows = {name: [] for name in (*STEP_ARRAYS, "q_ref", "reward", "done", "terminated", "sim_unstable")}
     for step in range(env_config.max_steps):
@@ -135,8 +136,7 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
         action = policy.act(obs, z)
         residual = np.clip(filt(action) if filt else action, -policy.bound, policy.bound)
         target = np.clip(q_ref + residual, robot.joint_lower, robot.joint_upper)
-        state = sim.step(interpolate(previous, target, repeat) if interpolation else target)
-        previous = target
+        state = sim.step(target)
         gait.update(state[keys.FOOT_CONTACT])
         next_obs = sense(state)
         fell, truncated = bool(state["fell"]), step + 1 >= env_config.max_steps

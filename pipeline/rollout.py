@@ -164,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         controller = Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=method["use_context"],
                               true_legs=[fault.injured_legs[0] if fault.joints else None])
         residual = {"residual": method["residual"], "residual_bound": method["residual_bound"]}
+        sim = dataclasses.replace(config.sim, command_ramp=spec.command_ramp)  # as it was trained
+        config = dataclasses.replace(config, sim=sim)
     torch.set_num_threads(1)
     data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed,
                                 controller=controller, **residual)

@@ -41,10 +41,16 @@ class RunSpec:
     def adapt_steps(self) -> int:
         return int(self.config["adapt_steps"])
 
+    @property
+    def command_ramp(self) -> bool:
+        """Whether the run trained with the command ramped over the substeps (old runs: held)."""
+        return bool(self.config.get("command_ramp", False))
+
     def eval_env_config(self) -> EnvConfig:
         c = self.config
         heading = math.pi / 4 if c["experiment"] == "diagonal" else 0.0
-        return EnvConfig(sim=SimConfig(terrain=c.get("terrain", "flat")),
+        sim = SimConfig(terrain=c.get("terrain", "flat"), command_ramp=self.command_ramp)
+        return EnvConfig(sim=sim,
                          episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
 
     def method_kwargs(self) -> dict:

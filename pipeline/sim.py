@@ -44,10 +44,20 @@ class SimConfig:
     settle_time: float = 0.3
     """Seconds of PD on the standing pose after a reset, before t = 0."""
     friction: float = 1.0
+    command_ramp: bool = False
+    """Ramp each control step's command linearly from the previous one over the substeps,
+    as the deploy loop's interpolation to the motor rate does (``pipeline.deploy``);
+    False holds it over the step (a zero-order hold, the paper's training setting)."""
 
     @property
     def control_dt(self) -> float:
         return self.action_repeat / self.sim_hz
+
+
+def interpolate(previous: np.ndarray, target: np.ndarray, substeps: int) -> np.ndarray:
+    """(substeps, n) commands ramping from ``previous`` to ``target``: the last row is ``target``."""
+    frac = np.arange(1, substeps + 1, dtype=np.float64)[:, None] / substeps
+    return previous[None, :] + frac * (np.asarray(target) - previous)[None, :]
 
 
 @contextlib.contextmanager
@@ -167,6 +177,7 @@ class QuadrupedSim:
         self.t = 0.0
         out = self._state()
         out[keys.Q_CMD] = self.q_hold.copy()
+        self._last_cmd = np.clip(self.q_hold, robot.joint_lower, robot.joint_upper)  # the ramp's start
         out[keys.REWARD_TERMS] = np.zeros(6)
         out[keys.REWARD] = 0.0
         return out
@@ -189,14 +200,18 @@ class QuadrupedSim:
     def step(self, q_cmd: np.ndarray) -> dict[str, np.ndarray]:
         """Run one control step with joint command q* (paper convention).
 
-        ``q_cmd`` is (12,), held over the step, or (action_repeat, 12), one row per
-        substep (a command interpolated to the sim rate, as the deploy loop sends).
+        ``q_cmd`` is (12,), held over the step (or ramped to, with ``command_ramp``), or
+        (action_repeat, 12), one row per substep (as the deploy loop sends).
         """
         rows = np.asarray(q_cmd, dtype=np.float64).reshape(-1, NUM_JOINTS)
         repeat = self.config.action_repeat
         if len(rows) not in (1, repeat):
             raise ValueError(f"q_cmd has {len(rows)} rows; valid: 1 or action_repeat ({repeat})")
         rows = np.clip(rows, self.robot.joint_lower, self.robot.joint_upper)
+        target = rows[-1]
+        if self.config.command_ramp and len(rows) == 1:
+            rows = interpolate(self._last_cmd, target, repeat)
+        self._last_cmd = target
         energy = 0.0
         for i in range(repeat):
             energy += self._substep(rows[i if len(rows) > 1 else 0])

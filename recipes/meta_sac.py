@@ -36,6 +36,7 @@ from pipeline.meta_sac import total_loss  # noqa: E402
 from pipeline.plots import plot_learning_curves  # noqa: E402
 from pipeline.robots import LEGS, make_robot  # noqa: E402
 from pipeline.run import TASK_SETS, RunSpec, task_splits  # noqa: E402
+from pipeline.sim import SimConfig  # noqa: E402
 from pipeline.training import (  # noqa: E402
     MetricLog,
     Timer,
@@ -84,6 +85,9 @@ class Config:
     speed: float = 0.5
     """Target speed (m/s)."""
     episode_seconds: float = 10.0
+    command_ramp: bool = False
+    """Ramp each command over the motor substeps, as the deploy loop does, instead of holding
+    it (the paper's setting). A policy trained held lost 0.06 MELV deployed with the ramp."""
     total_frames: int = 160_000
     """Environment steps over all robots (at 80k the quick preset does not yet beat Ref-Only)."""
     steps_per_phase: int = 50
@@ -198,7 +202,8 @@ def main(cfg: Config) -> dict:
     # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
     # training); random, each reset draws a task and the reference leg is FL (no selection).
     heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
-    env_cfg = EnvConfig(episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading)
+    env_cfg = EnvConfig(sim=SimConfig(command_ramp=cfg.command_ramp), episode_seconds=cfg.episode_seconds,
+                        speed=cfg.speed, heading=heading)
     ref_legs = ([reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
                 if per_robot and cfg.use_context else ["FL"] * n)
     env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from pipeline.command_filter import ButterworthFilter, FilterConfig, interpolate
+from pipeline.command_filter import ButterworthFilter, FilterConfig
+from pipeline.sim import interpolate
 
 RATE = 50.0
 

@@ -115,3 +115,27 @@ def test_env_runs_inside_parallel_env():
         assert (td["next", keys.JOINT_POS][..., 2] - 1.8).abs().max() < 0.01  # level 0: standing knee
     finally:
         env.close()
+
+
+def test_command_ramp_steps_through_the_interpolated_substeps():
+    from pipeline.faults import parse_stuck
+    from pipeline.sim import QuadrupedSim, interpolate
+
+    robot = make_robot("a1")
+    fault = parse_stuck(["FR_knee=2.0"], robot)
+    ramped, held = (QuadrupedSim(robot, SimConfig(command_ramp=ramp)) for ramp in (True, False))
+    starts = [sim.reset(fault)[keys.Q_CMD] for sim in (ramped, held)]
+    targets = [robot.standing_pose + 0.1 * np.sin(np.arange(12) + k) for k in range(3)]
+    previous = np.clip(starts[1], robot.joint_lower, robot.joint_upper)
+    for target in targets:  # the held sim is given the ramp's rows explicitly
+        a = ramped.step(target)
+        b = held.step(interpolate(previous, np.clip(target, robot.joint_lower, robot.joint_upper), 20))
+        previous = np.clip(target, robot.joint_lower, robot.joint_upper)
+        for key in (keys.JOINT_POS, keys.Q_CMD):
+            assert np.array_equal(a[key], b[key]), key
+    ramped.reset(fault)
+    held.reset(fault)
+    q_ramped, q_held = (sim.step(targets[0])[keys.JOINT_POS] for sim in (ramped, held))
+    assert not np.array_equal(q_ramped, q_held)  # a ramp is not a hold
+    for sim in (ramped, held):
+        sim.close()

@@ -77,7 +77,8 @@ def test_parity_on_real_rollout_inputs(exported):
     assert np.abs(policy.leg_probs(z) - probs.numpy()).max() <= PARITY_TOL
 
 
-def test_deploy_loop_matches_the_torch_rollout_without_noise_filter_or_ramp(exported, monkeypatch):
+@pytest.mark.parametrize("ramp", [False, True])
+def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported, monkeypatch, ramp):
     agent, out = exported
     make_env = rollout.make_env
 
@@ -89,11 +90,12 @@ def test_deploy_loop_matches_the_torch_rollout_without_noise_filter_or_ramp(expo
         return env
 
     monkeypatch.setattr(rollout, "make_env", noiseless)
-    robot, fault, config = make_robot("a1"), parse_stuck(["HL_knee=2.1"]), EnvConfig(episode_seconds=1.0)
+    robot, fault = make_robot("a1"), parse_stuck(["HL_knee=2.1"])
+    config = EnvConfig(sim=SimConfig(command_ramp=ramp), episode_seconds=1.0)  # ramp: trained with it
     controller = Adaptive(agent, adapt_steps=10)
     torch_data, torch_metrics = rollout.run_episode(robot, fault, config, controller=controller)
     data, metrics = deploy.run_deploy(deploy.OnnxPolicy(str(out)), robot, fault, config,
-                                      filter_config=FilterConfig(enabled=False), interpolation=False,
+                                      filter_config=FilterConfig(enabled=False), interpolation=ramp,
                                       noise=False)
     residual = np.abs(data["q_cmd"] - data["q_ref"]).max()
     assert residual > 0.05  # the actor really acts, so the comparison means something
