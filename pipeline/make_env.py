@@ -43,9 +43,15 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
     transforms.append(rag)
     env = TransformedEnv(base, Compose(*transforms))
     if hasattr(rag, "set_reference_leg"):
-        for i, leg in enumerate(legs):
-            rag.set_reference_leg(leg, index=i)
+        set_reference_legs(rag, legs)
     return env
+
+
+def set_reference_legs(residual, legs: Sequence[str]) -> None:
+    """Robot i's RAG reference leg becomes ``legs[i]``: a phase-continuous switch, and a
+    no-op for a robot already on that leg."""
+    for i, leg in enumerate(legs):
+        residual.set_reference_leg(leg, index=i)
 
 
 def make_residual(kind: str, robot: RobotSpec, config: EnvConfig, *, bound: float,

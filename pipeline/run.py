@@ -10,8 +10,11 @@ import math
 from dataclasses import dataclass, fields
 
 from pipeline.agent import Agent, AgentConfig
+from pipeline.cli import CliError, check_choices
 from pipeline.env import EnvConfig
 from pipeline.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN
+from pipeline.losses import LOSSES
+from pipeline.make_env import RESIDUALS
 from pipeline.robots import make_robot
 from pipeline.sim import SimConfig
 from pipeline.training import load_checkpoint
@@ -64,6 +67,22 @@ class RunSpec:
         names = {f.name for f in fields(AgentConfig)}
         values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in self.config.items() if k in names}
         return AgentConfig(**values)
+
+
+def validate_config(cfg) -> None:
+    """``CliError`` with one line for the first bad field of a training recipe's config."""
+    check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
+                        "residual": RESIDUALS, "loss": LOSSES, "experiment": TASK_SETS,
+                        "logger": ("wandb", "csv", "none")})
+    if cfg.loss == "redq" and cfg.use_context:
+        raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
+    check_choices(cfg, {"prior_reference": ("safe", "FL")})
+    if cfg.prior_reference == "FL" and (cfg.residual == "standing" or not cfg.use_context):
+        raise CliError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "
+                       "safe with --residual standing or --no-use-context")
+    if cfg.torch_threads < 0:
+        raise CliError(f"torch_threads must be 0 (default) or a positive count, got {cfg.torch_threads}")
+    make_robot(cfg.robot, cfg.urdf)
 
 
 def agent_from_checkpoint(path: str, urdf: str | None = None):

@@ -26,16 +26,16 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.agent import Agent  # noqa: E402
 from pipeline.buffers import TaskBuffers  # noqa: E402
-from pipeline.cli import BAD_INPUT, CliError, check_choices, fail, preset_config  # noqa: E402
+from pipeline.cli import BAD_INPUT, fail, preset_config  # noqa: E402
 from pipeline.env import EnvConfig  # noqa: E402
 from pipeline.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
 from pipeline.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
-from pipeline.losses import LOSSES, make_loss, make_optimizer  # noqa: E402
-from pipeline.make_env import RESIDUALS, make_env  # noqa: E402
+from pipeline.losses import make_loss, make_optimizer  # noqa: E402
+from pipeline.make_env import make_env, set_reference_legs  # noqa: E402
 from pipeline.meta_sac import total_loss  # noqa: E402
 from pipeline.plots import plot_learning_curves  # noqa: E402
 from pipeline.robots import LEGS, make_robot  # noqa: E402
-from pipeline.run import TASK_SETS, RunSpec, task_splits  # noqa: E402
+from pipeline.run import RunSpec, task_splits, validate_config  # noqa: E402
 from pipeline.sim import SimConfig  # noqa: E402
 from pipeline.training import (  # noqa: E402
     MetricLog,
@@ -134,6 +134,10 @@ class Config:
     """Largest residual per joint (rad; the paper gives none). Chosen on the training reward:
     with 0.3 the reward per step fell from +0.3 (the RAG alone) to -0.4 once the actor moved
     and was still -0.08 after 80k frames; with 0.15 it rose to about +0.7 by 115k frames."""
+    prior_reference: str = "safe"
+    """The RAG's reference leg while z comes from the prior: safe (each task's uninjured
+    leg, known in training) or FL (as Algorithm 2 starts at test time, so the recognizer
+    trains on contexts like those it reads there; the posterior phase keeps the safe leg)."""
     adapt_steps: int = 50
     """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
     eval_seeds: tuple[int, ...] = (0, 1, 2)
@@ -170,19 +174,8 @@ def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
     return preset_config(config_class, PRESETS, list(sys.argv[1:] if argv is None else argv))
 
 
-def validate(cfg: Config) -> None:
-    check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
-                        "residual": RESIDUALS, "loss": LOSSES, "experiment": TASK_SETS,
-                        "logger": ("wandb", "csv", "none")})
-    if cfg.loss == "redq" and cfg.use_context:
-        raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
-    if cfg.torch_threads < 0:
-        raise CliError(f"torch_threads must be 0 (default) or a positive count, got {cfg.torch_threads}")
-    make_robot(cfg.robot, cfg.urdf)
-
-
 def main(cfg: Config) -> dict:
-    validate(cfg)
+    validate_config(cfg)
     state = load_checkpoint(cfg.resume) if cfg.resume else None  # a bad file fails before any write
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
@@ -208,7 +201,8 @@ def main(cfg: Config) -> dict:
                 if per_robot and cfg.use_context else ["FL"] * n)
     env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,
                    residual=cfg.residual, residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
-    faults = env.transform[0]
+    faults, rag = env.transform[0], env.transform[-1]
+    prior_legs = ["FL"] * n if cfg.prior_reference == "FL" else ref_legs
     legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
@@ -247,8 +241,10 @@ def main(cfg: Config) -> dict:
                 buffers.start_round(task)
             if cfg.use_context:
                 z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
+                set_reference_legs(rag, prior_legs)
             store_round(next(batches), buffers)
             if cfg.use_context:
+                set_reference_legs(rag, ref_legs)
                 with torch.no_grad():
                     context = buffers.sample_context()
                     loc, var = agent.posterior(context)

@@ -121,3 +121,30 @@ def test_unknown_preset_is_one_clear_line(tmp_path):
     proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "huge"], capture_output=True, text=True,
                           timeout=300, cwd=tmp_path)
     assert proc.returncode == 2 and "unknown preset 'huge'; valid choices: smoke, quick, paper" in proc.stderr
+
+
+def test_prior_reference_fl_collects_the_prior_phase_with_reference_fl(tmp_path, monkeypatch):
+    recipe = _recipe()
+    calls = []
+
+    def recording(residual, legs):
+        recipe_set(residual, legs)
+        calls.append(list(residual.reference_legs))  # what the gaits really run
+
+    recipe_set = recipe.set_reference_legs
+    monkeypatch.setattr(recipe, "set_reference_legs", recording)
+    cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--prior-reference", "FL"])
+    out = recipe.main(cfg)
+    safe = ["FR", "FR", "FL", "FL"]  # FL_hip, FL_knee, FR_hip, FR_knee: each task's uninjured leg
+    assert calls == [["FL"] * 4, safe] * out["rounds"]
+
+
+def test_prior_reference_fl_needs_the_rag(tmp_path):
+    recipe = _recipe()
+    cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--prior-reference", "FL",
+                        "--residual", "standing"])
+    from pipeline.cli import CliError
+
+    with pytest.raises(CliError, match="prior_reference FL needs the RAG"):
+        recipe.main(cfg)
+    assert not any(tmp_path.iterdir())  # nothing half-written
