@@ -16,6 +16,8 @@ each run's last checkpoint. Writes into DIR:
 * ``fig3_bars.png`` (medians, min-max bars), ``fig4_learning.png`` (episode return
   over training, mean and min-max over seeds), ``fig6_boxes.png`` (MELV and MERP per
   stuck joint over seeds and cases);
+* ``summary.md``: the headline table (mean over cells of the medians, with the seed
+  spread of single-run means) and MELV by stuck-joint type;
 * ``inference.md`` and ``comparison.json["inference"]``: one policy step per method on
   this CPU (Table V), measured in this run.
 """
@@ -36,6 +38,8 @@ from pipeline.plots import plot_fig3
 
 BASELINE = "Ref-Only"
 RECIPES = ("ref_only", "meta_sac", "full_sac", "part_sac", "noref_meta_sac", "foothold_meta_sac", "redq")
+METHODS = ("Ref-Only", "Ref+MetaRL", "Ref+FullSAC", "Ref+PartSAC", "REDQ", "NoRef+MetaRL", "Foothold+MetaRL")
+"""The order of methods in tables (others follow)."""
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -104,9 +108,50 @@ def aggregate(runs: list[dict]) -> dict:
                 summary.setdefault(method, {})[split] = {
                     "MELV_mean_of_medians": float(np.mean([r["MELV"] for r in sel])),
                     "MERP_mean_of_medians": float(np.mean([r["MERP"] for r in sel])),
-                    "cells": len(sel)}
+                    "cells": len(sel), **_per_run_means(sel)}
     return {"methods": list(by_method), "runs": by_method, "records": records, "summary": summary,
             "missing": missing}
+
+
+def _per_run_means(records: list[dict]) -> dict:
+    """Each run's mean over the cells (its seed-to-seed spread), for MELV and MERP."""
+    out = {}
+    for m in ("MELV", "MERP"):
+        per_run: dict[str, list[float]] = {}
+        for r in records:
+            for run, value in zip(r["runs"], r[f"{m}_values"]):
+                per_run.setdefault(run, []).append(value)
+        out[f"{m}_per_run"] = {run: float(np.mean(v)) for run, v in per_run.items()}
+    return out
+
+
+def summary_markdown(result: dict) -> str:
+    """The headline table: per method and split, the mean over cells of each cell's median,
+    and in brackets the lowest and highest single-run mean (seed spread); then MELV by the
+    stuck joint's type over all tasks."""
+    splits = [s for s in ("train", "test") if any(s in v for v in result["summary"].values())]
+    head = " | ".join(f"{s} {m}" for s in splits for m in ("MELV", "MERP"))
+    lines = [f"| method | runs | {head} |", "|---|---|" + "---|" * (2 * len(splits))]
+    order = sorted(result["summary"], key=lambda m: (METHODS.index(m) if m in METHODS else len(METHODS), m))
+    for method in order:
+        by_split = result["summary"][method]
+        cells = []
+        for split in splits:
+            v = by_split.get(split)
+            for m in ("MELV", "MERP"):
+                if v is None:
+                    cells.append("-")
+                    continue
+                runs = list(v[f"{m}_per_run"].values())
+                spread = f" [{min(runs):.3f}, {max(runs):.3f}]" if len(runs) > 1 else ""
+                cells.append(f"{v[f'{m}_mean_of_medians']:.3f}{spread}")
+        lines.append(f"| {method} | {len(result['runs'][method])} | {' | '.join(cells)} |")
+    lines += ["", "| method | hip-stuck MELV | knee-stuck MELV |", "|---|---|---|"]
+    for method in order:
+        by_type = [np.mean([r["MELV"] for r in result["records"] if r["method"] == method
+                            and r["task"].endswith(joint)] or [np.nan]) for joint in ("_hip", "_knee")]
+        lines.append(f"| {method} | {by_type[0]:.3f} | {by_type[1]:.3f} |")
+    return "\n".join(lines) + "\n"
 
 
 def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
@@ -185,6 +230,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dic
     plot_boxes(result["records"], splits, os.path.join(out, "fig6_boxes.png"))
     with open(os.path.join(out, "inference.md"), "w") as f:
         f.write(inference_markdown(result["inference"]))
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write(summary_markdown(result))
     tmp = os.path.join(out, "comparison.json.tmp")
     with open(tmp, "w") as f:
         json.dump(result, f, indent=2)
@@ -242,7 +289,8 @@ def main(argv: list[str] | None = None) -> int:
     except BAD_INPUT as err:
         return fail(err)
     print(format_summary(result))
-    print(f"wrote {args.out}/comparison.json, fig3_bars.png, fig4_learning.png, fig6_boxes.png, inference.md")
+    print(f"wrote {args.out}/comparison.json, summary.md, fig3_bars.png, fig4_learning.png, fig6_boxes.png, "
+          "inference.md")
     return 0
 
 

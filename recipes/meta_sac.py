@@ -202,7 +202,7 @@ def main(cfg: Config) -> dict:
     env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,
                    residual=cfg.residual, residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
     faults, rag = env.transform[0], env.transform[-1]
-    prior_legs = ["FL"] * n if cfg.prior_reference == "FL" else ref_legs
+    switch_prior = cfg.prior_reference == "FL"  # validated: only with a RAG
     legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
@@ -241,10 +241,12 @@ def main(cfg: Config) -> dict:
                 buffers.start_round(task)
             if cfg.use_context:
                 z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
-                set_reference_legs(rag, prior_legs)
+                if switch_prior:
+                    set_reference_legs(rag, ["FL"] * n)
             store_round(next(batches), buffers)
             if cfg.use_context:
-                set_reference_legs(rag, ref_legs)
+                if switch_prior:
+                    set_reference_legs(rag, ref_legs)
                 with torch.no_grad():
                     context = buffers.sample_context()
                     loc, var = agent.posterior(context)

@@ -87,8 +87,13 @@ def test_compare_builds_json_and_every_plot(runs, tmp_path):
 
     dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
     result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
-    for name in ("comparison.json", "fig3_bars.png", "fig4_learning.png", "fig6_boxes.png", "inference.md"):
+    for name in ("comparison.json", "summary.md", "fig3_bars.png", "fig4_learning.png", "fig6_boxes.png",
+                 "inference.md"):
         assert (tmp_path / "cmp" / name).is_file(), name
+    summary = (tmp_path / "cmp" / "summary.md").read_text()
+    part = result["summary"]["Ref+PartSAC"]["test"]
+    assert "| Ref+PartSAC | 1 | " in summary and f"{part['MELV_mean_of_medians']:.3f}" in summary
+    assert list(part["MELV_per_run"]) == [Path(runs["part_sac"]["run_dir"]).name]
     assert set(result["methods"]) == {"Ref-Only", "Ref+PartSAC", "Foothold+MetaRL"}
     rec = next(r for r in result["records"] if r["method"] == "Ref+PartSAC" and r["task"] == "HL_knee")
     assert rec["seeds"] == 1 and rec["MELV_min"] <= rec["MELV"] <= rec["MELV_max"]
