@@ -33,13 +33,11 @@ import time
 import numpy as np
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
-from pipeline.compare_plots import plot_boxes, plot_learning
+from pipeline.compare_plots import method_order, plot_boxes, plot_learning
 from pipeline.plots import plot_fig3
 
 BASELINE = "Ref-Only"
 RECIPES = ("ref_only", "meta_sac", "full_sac", "part_sac", "noref_meta_sac", "foothold_meta_sac", "redq")
-METHODS = ("Ref-Only", "Ref+MetaRL", "Ref+FullSAC", "Ref+PartSAC", "REDQ", "NoRef+MetaRL", "Foothold+MetaRL")
-"""The order of methods in tables (others follow)."""
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -132,7 +130,7 @@ def summary_markdown(result: dict) -> str:
     splits = [s for s in ("train", "test") if any(s in v for v in result["summary"].values())]
     head = " | ".join(f"{s} {m}" for s in splits for m in ("MELV", "MERP"))
     lines = [f"| method | runs | {head} |", "|---|---|" + "---|" * (2 * len(splits))]
-    order = sorted(result["summary"], key=lambda m: (METHODS.index(m) if m in METHODS else len(METHODS), m))
+    order = method_order(result["summary"])
     for method in order:
         by_split = result["summary"][method]
         cells = []
@@ -225,7 +223,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dic
     result["inference"] = inference_table(runs, calls=inference_calls)
     os.makedirs(out, exist_ok=True)
     plot_fig3({"records": result["records"], "cases": cases, "splits": splits},
-              os.path.join(out, "fig3_bars.png"), "Methods over training seeds: median, min-max bars")
+              os.path.join(out, "fig3_bars.png"), "Methods over training seeds: median, min-max bars",
+              methods=method_order(result["methods"]))
     plot_learning(runs, os.path.join(out, "fig4_learning.png"))
     plot_boxes(result["records"], splits, os.path.join(out, "fig6_boxes.png"))
     with open(os.path.join(out, "inference.md"), "w") as f:

@@ -13,6 +13,13 @@ import numpy as np  # noqa: E402
 
 from pipeline.plots import _moving_average  # noqa: E402
 
+METHODS = ("Ref-Only", "Ref+MetaRL", "Ref+FullSAC", "Ref+PartSAC", "REDQ", "NoRef+MetaRL", "Foothold+MetaRL")
+"""The order of methods in tables and plots (others follow, by name)."""
+
+
+def method_order(methods) -> list[str]:
+    return sorted(set(methods), key=lambda m: (METHODS.index(m) if m in METHODS else len(METHODS), m))
+
 
 def _reward_series(run: dict) -> tuple[np.ndarray, np.ndarray] | None:
     path = os.path.join(run["path"], "metrics.csv")
@@ -30,7 +37,7 @@ def _reward_series(run: dict) -> tuple[np.ndarray, np.ndarray] | None:
 def plot_learning(runs: list[dict], path: str) -> None:
     """Fig. 4 style: episode return over training (reward per step x steps per episode)."""
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    methods = list(dict.fromkeys(r["method"] for r in runs))
+    methods = method_order(r["method"] for r in runs)
     for i, method in enumerate(methods):
         series = [s for s in (_reward_series(r) for r in runs if r["method"] == method) if s is not None]
         if not series:
@@ -51,7 +58,7 @@ def plot_learning(runs: list[dict], path: str) -> None:
 def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
     """Fig. 6 style: per stuck joint, one box per method over training seeds and both cases."""
     tasks = [t for ts in splits.values() for t in ts]
-    methods = list(dict.fromkeys(r["method"] for r in records))
+    methods = method_order(r["method"] for r in records)
     fig, axes = plt.subplots(2, 1, figsize=(max(8, 1.4 * len(tasks) * max(1, len(methods)) / 3), 8),
                              constrained_layout=True)
     width = 0.8 / max(len(methods), 1)

@@ -63,7 +63,7 @@ def _runs(t: np.ndarray, on: np.ndarray, dt: float) -> list[tuple[float, float]]
     return runs
 
 
-def plot_fig3(results: dict, path: str, title: str) -> None:
+def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = None) -> None:
     """Fig. 3 style: MELV and MERP per stuck joint (train tasks, then test), one bar per method.
 
     Error bars: ``METRIC_min``/``METRIC_max`` when records have them (over training
@@ -71,8 +71,8 @@ def plot_fig3(results: dict, path: str, title: str) -> None:
     records = results["records"]
     cases = list(results["cases"])
     tasks = [t for split in results["splits"].values() for t in split]
-    methods = list(dict.fromkeys(r["method"] for r in records))
-    fig, axes = plt.subplots(2, len(cases), figsize=(6 * len(cases), 7), constrained_layout=True,
+    methods = methods or list(dict.fromkeys(r["method"] for r in records))
+    fig, axes = plt.subplots(2, len(cases), figsize=(6 * len(cases), 7.5), layout="constrained",
                              squeeze=False)
     width = 0.8 / max(len(methods), 1)
     x = np.arange(len(tasks))
@@ -102,7 +102,9 @@ def plot_fig3(results: dict, path: str, title: str) -> None:
             angles = ", ".join(f"{k} {v}" for k, v in results["cases"][case].items())
             ax.set_title(f"Case {case} ({angles} rad): {metric}")
             ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)")
-            ax.legend(fontsize=8)
+    # One legend below the panels: inside, it hid the bars of some tasks.
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
+               fontsize=9)
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
