@@ -31,6 +31,7 @@ import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
 from pipeline.compare_plots import method_order, plot_boxes, plot_learning
@@ -196,20 +197,23 @@ def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: 
             jobs.append((name, job_command(recipe, seed, preset, runs_dir, extra, threads)))
     os.makedirs(runs_dir, exist_ok=True)
     running: list[tuple[str, subprocess.Popen, float]] = []
+    bar = tqdm(total=len(jobs), desc="comparison runs", unit="run", dynamic_ncols=True)
     while jobs or running:
         while jobs and len(running) < parallel:
             name, cmd = jobs.pop(0)
             log = open(os.path.join(runs_dir, f"{name}.log"), "a")  # a resumed run keeps its first log
             running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT),
                             time.time()))
-            print(f"started {name}" + (" (resumed)" if "--resume" in cmd else ""), flush=True)
+            bar.write(f"started {name}" + (" (resumed)" if "--resume" in cmd else ""))
         time.sleep(2)
         for item in list(running):
             name, proc, start = item
             if proc.poll() is not None:
                 running.remove(item)
                 status = "done" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
-                print(f"{status} {name} in {(time.time() - start) / 60:.1f} min", flush=True)
+                bar.write(f"{status} {name} in {(time.time() - start) / 60:.1f} min")
+                bar.update(1)
+    bar.close()
     return [d for d in dirs if os.path.isfile(os.path.join(d, "results.json"))]
 
 

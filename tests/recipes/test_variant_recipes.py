@@ -3,6 +3,7 @@
 import importlib
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -164,3 +165,18 @@ def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     result = json.loads((tmp_path / name / "results.json").read_text())
     assert result["method"] == "Ref+PartSAC"
+
+
+def test_compare_train_runs_each_recipe_then_compares(tmp_path):
+    argv = [sys.executable, "-m", "pipeline.compare", "--train", "--recipes", "ref_only", "part_sac",
+            "--seeds", "0", "--preset", "smoke", "--parallel", "2", "--runs-dir", str(tmp_path / "runs"),
+            "--out", str(tmp_path / "cmp"), "--inference-calls", "2"]
+    proc = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    result = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    runs = {"Ref-Only": ["ref_only__smoke__seed0"], "Ref+PartSAC": ["part_sac__smoke__seed0"]}
+    assert result["runs"] == runs
+    config = json.loads((tmp_path / "runs" / "part_sac__smoke__seed0" / "config.json").read_text())
+    assert config["torch_threads"] == max(1, min(2, os.cpu_count() // 2))  # two runs share the cores
+    again = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0 and "started" not in again.stderr + again.stdout  # all finished: skipped
