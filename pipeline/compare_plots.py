@@ -59,8 +59,8 @@ def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
     """Fig. 6 style: per stuck joint, one box per method over training seeds and both cases."""
     tasks = [t for ts in splits.values() for t in ts]
     methods = method_order(r["method"] for r in records)
-    fig, axes = plt.subplots(2, 1, figsize=(max(8, 1.4 * len(tasks) * max(1, len(methods)) / 3), 8),
-                             constrained_layout=True)
+    width_in = min(18, max(8, 0.3 * len(tasks) * max(1, len(methods))))
+    fig, axes = plt.subplots(2, 1, figsize=(width_in, 8.5), layout="constrained")
     width = 0.8 / max(len(methods), 1)
     for ax, metric in zip(axes, ("MELV", "MERP")):
         for k, method in enumerate(methods):
@@ -85,6 +85,7 @@ def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
         ax.set_ylabel(f"{metric} (0..1)")
         ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)")
         ax.set_title(f"{metric} per stuck joint over training seeds and both cases")
-        ax.legend(fontsize=8, ncol=min(4, len(methods)))
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
+               fontsize=9)  # below the panels: inside, it hid boxes
     fig.savefig(path, dpi=110)
     plt.close(fig)
