@@ -13,7 +13,6 @@ from pipeline.agent import Agent, AgentConfig
 from pipeline.cli import CliError, check_choices
 from pipeline.env import EnvConfig
 from pipeline.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN
-from pipeline.losses import LOSSES
 from pipeline.make_env import RESIDUALS
 from pipeline.robots import make_robot
 from pipeline.sim import SimConfig
@@ -71,12 +70,13 @@ class RunSpec:
 
 def validate_config(cfg) -> None:
     """``CliError`` with one line for the first bad field of a training recipe's config."""
+    from pipeline.losses import LOSSES  # here: evaluation and rollouts need no loss modules
+
     check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
                         "residual": RESIDUALS, "loss": LOSSES, "experiment": TASK_SETS,
-                        "logger": ("wandb", "csv", "none")})
+                        "logger": ("wandb", "csv", "none"), "prior_reference": ("safe", "FL")})
     if cfg.loss == "redq" and cfg.use_context:
         raise CliError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
-    check_choices(cfg, {"prior_reference": ("safe", "FL")})
     if cfg.prior_reference == "FL" and (cfg.residual == "standing" or not cfg.use_context):
         raise CliError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "
                        "safe with --residual standing or --no-use-context")
