@@ -163,12 +163,17 @@ def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
     return splits, cases
 
 
+def run_name(recipe: str, preset: str, seed: int) -> str:
+    """A comparison run's folder name; finished and resumable runs are found by it."""
+    return f"{recipe}__{preset}__seed{seed}"
+
+
 def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[str],
                 threads: int = 0) -> list[str]:
     """The command that trains one recipe at one seed, with ``threads`` torch threads
     (0: the recipe's default); resumes from the run's last checkpoint when an earlier,
     killed attempt left one."""
-    name = f"{recipe}__{preset}__seed{seed}"
+    name = run_name(recipe, preset, seed)
     cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
            "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
     if recipe != "ref_only":
@@ -190,7 +195,7 @@ def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: 
     threads = max(1, min(2, (os.cpu_count() or 1) // parallel)) if parallel > 1 else 0
     for seed in seeds:
         for recipe in recipes:
-            name = f"{recipe}__{preset}__seed{seed}"
+            name = run_name(recipe, preset, seed)
             dirs.append(os.path.join(runs_dir, name))
             if os.path.isfile(os.path.join(runs_dir, name, "results.json")):
                 continue
