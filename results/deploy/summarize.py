@@ -95,7 +95,8 @@ def main(argv=None) -> int:
         print(f"error: no results file {a.results}", file=sys.stderr)
         return 2
     with open(a.results) as f:
-        out = summarize(json.load(f), a.deploy_dir, a.variants, a.method)
+        out = {"results": a.results, "deploy_dir": a.deploy_dir, "variants": a.variants,
+               **summarize(json.load(f), a.deploy_dir, a.variants, a.method)}
     for key, splits in out["summary"].items():
         cols = [f"{s} MELV {v['MELV']:.3f} MERP {v['MERP']:.3f}" for s, v in splits.items()]
         print(f"{key:9s} " + "  ".join(cols))
