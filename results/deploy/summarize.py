@@ -8,13 +8,14 @@ Cells are Fig. 3's 16 (8 stuck joints x 2 cases); a cell's value is the mean ove
 a split's the mean over its cells, as in the run's own ``results.json``.
 """
 
-import argparse
 import glob
 import json
 import os
 import sys
 
 import numpy as np
+
+from pipeline.cli import ArgumentParser, CliError, fail
 
 
 def torch_cells(results: dict, method: str) -> dict:
@@ -51,8 +52,8 @@ def summarize(results: dict, deploy_dir: str, variants: list[str], method: str) 
         cells = deploy_cells(deploy_dir, variant, results["cases"])
         missing = [f"{r['task']}/{r['case']}" for r in rows if (r["task"], r["case"]) not in cells]
         if missing:
-            raise SystemExit(f"error: {variant} has no deploy episodes for {', '.join(missing)} "
-                             f"in {deploy_dir}; valid: a folder run.sh wrote with that variant")
+            raise CliError(f"{variant} has no deploy episodes for {', '.join(missing)} "
+                           f"in {deploy_dir}; valid: a folder run.sh wrote with that variant")
         for row in rows:
             episodes = cells[(row["task"], row["case"])]
             row[variant] = {
@@ -67,6 +68,7 @@ def summarize(results: dict, deploy_dir: str, variants: list[str], method: str) 
 
     out = {"summary": {}, "mean_abs_cell_gap": {}, "max_abs_cell_gap_MELV": {}, "falls": {},
            "recognizer_hits_train": {}}
+    train = [r for r in rows if r["split"] == "train"]
     for key in ["torch", *variants]:
         out["summary"][key] = {s: {m: split_mean(key, m, None if s == "all" else s) for m in ("MELV", "MERP")}
                                for s in ("train", "test", "all")}
@@ -76,7 +78,6 @@ def summarize(results: dict, deploy_dir: str, variants: list[str], method: str) 
         out["mean_abs_cell_gap"][variant] = {m: float(np.mean(g)) for m, g in gaps.items()}
         out["max_abs_cell_gap_MELV"][variant] = float(np.max(gaps["MELV"]))
         out["falls"][variant] = sum(r[variant]["falls"] for r in rows)
-        train = [r for r in rows if r["split"] == "train"]
         out["recognizer_hits_train"][variant] = sum(
             leg == r["task"].split("_")[0] for r in train for leg in r[variant]["predicted_legs"])
     out["rows"] = rows
@@ -84,7 +85,7 @@ def summarize(results: dict, deploy_dir: str, variants: list[str], method: str) 
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--results", required=True, help="the run's results.json (eager-torch evaluation)")
     p.add_argument("--deploy-dir", default="runs/deploy-eval", help="where run.sh wrote the episodes")
     p.add_argument("--variants", nargs="+", default=["filter", "nofilter", "hold"])
@@ -92,11 +93,14 @@ def main(argv=None) -> int:
     p.add_argument("--out", help="write the summary here (JSON); prints the headline either way")
     a = p.parse_args(argv)
     if not os.path.isfile(a.results):
-        print(f"error: no results file {a.results}", file=sys.stderr)
-        return 2
+        return fail(CliError(f"no results file {a.results}; valid: a run's results.json"))
     with open(a.results) as f:
+        results = json.load(f)
+    try:
         out = {"results": a.results, "deploy_dir": a.deploy_dir, "variants": a.variants,
-               **summarize(json.load(f), a.deploy_dir, a.variants, a.method)}
+               **summarize(results, a.deploy_dir, a.variants, a.method)}
+    except CliError as err:
+        return fail(err)
     for key, splits in out["summary"].items():
         cols = [f"{s} MELV {v['MELV']:.3f} MERP {v['MERP']:.3f}" for s, v in splits.items()]
         print(f"{key:9s} " + "  ".join(cols))
