@@ -7,6 +7,8 @@ from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
+from pipeline.world import keys
+
 
 class ActorCore(nn.Module):
     """Plain core: (observation, z) -> (loc, scale) of the pre-tanh Gaussian.
@@ -46,11 +48,11 @@ class DeterministicActor(nn.Module):
 
 
 def make_actor(obs_dim: int, latent_dim: int, action_dim: int, bound: float,
-               hidden: tuple[int, ...] = (300, 300, 300), *, obs_key: str = "observation_actor",
-               z_key: str = "z", action_key: str = "action") -> ProbabilisticActor:
+               hidden: tuple[int, ...] = (300, 300, 300), *, obs_key: str = keys.OBSERVATION_ACTOR,
+               z_key: str = keys.Z, action_key: str = keys.ACTION) -> ProbabilisticActor:
     core = TensorDictModule(ActorCore(obs_dim, latent_dim, action_dim, hidden),
-                            in_keys=[obs_key, z_key], out_keys=["loc", "scale"])
+                            in_keys=[obs_key, z_key], out_keys=[keys.LOC, keys.SCALE])
     return ProbabilisticActor(
-        core, in_keys=["loc", "scale"], out_keys=[action_key], distribution_class=TanhNormal,
+        core, in_keys=[keys.LOC, keys.SCALE], out_keys=[action_key], distribution_class=TanhNormal,
         distribution_kwargs={"low": -bound, "high": bound}, return_log_prob=False,
         default_interaction_type="random")

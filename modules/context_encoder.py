@@ -12,6 +12,8 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import MLP
 
+from pipeline.world import keys
+
 MIN_VAR = 1e-7
 
 
@@ -45,7 +47,7 @@ class ContextEncoder(nn.Module):
 
 
 def make_context_encoder(transition_dim: int, latent_dim: int = 5,
-                         hidden: tuple[int, ...] = (200, 200, 200), *, in_key: str = "context",
-                         out_keys: tuple[str, str] = ("z_loc", "z_var")) -> TensorDictModule:
+                         hidden: tuple[int, ...] = (200, 200, 200), *, in_key: str = keys.CONTEXT,
+                         out_keys: tuple[str, str] = (keys.Z_LOC, keys.Z_VAR)) -> TensorDictModule:
     return TensorDictModule(ContextEncoder(transition_dim, latent_dim, hidden), in_keys=[in_key],
                             out_keys=list(out_keys))

@@ -6,6 +6,8 @@ import torch
 from torch import nn
 from torchrl.modules import MLP, ValueOperator
 
+from pipeline.world import keys
+
 
 class QCore(nn.Module):
     def __init__(self, obs_dim: int, action_dim: int, latent_dim: int,
@@ -29,13 +31,13 @@ class VCore(nn.Module):
 
 
 def make_qvalue(obs_dim: int, action_dim: int, latent_dim: int, hidden=(300, 300, 300), *,
-                obs_key: str = "observation", z_key: str = "z") -> ValueOperator:
+                obs_key: str = keys.OBSERVATION, z_key: str = keys.Z) -> ValueOperator:
     """One Q network; the SAC loss makes the twin (``num_qvalue_nets=2``) from it."""
     return ValueOperator(QCore(obs_dim, action_dim, latent_dim, hidden),
-                         in_keys=[obs_key, "action", z_key], out_keys=["state_action_value"])
+                         in_keys=[obs_key, keys.ACTION, z_key], out_keys=[keys.STATE_ACTION_VALUE])
 
 
 def make_value(obs_dim: int, latent_dim: int, hidden=(300, 300, 300), *,
-               obs_key: str = "observation", z_key: str = "z") -> ValueOperator:
+               obs_key: str = keys.OBSERVATION, z_key: str = keys.Z) -> ValueOperator:
     return ValueOperator(VCore(obs_dim, latent_dim, hidden), in_keys=[obs_key, z_key],
-                         out_keys=["state_value"])
+                         out_keys=[keys.STATE_VALUE])

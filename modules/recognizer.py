@@ -6,6 +6,8 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import MLP
 
+from pipeline.world import keys
+
 
 class Recognizer(nn.Module):
     """Plain core: ``z`` (..., latent) -> leg logits (..., 4)."""
@@ -20,5 +22,5 @@ class Recognizer(nn.Module):
 
 
 def make_recognizer(latent_dim: int = 5, hidden: tuple[int, ...] = (200, 200, 200), *,
-                    in_key: str = "z", out_key: str = "leg_logits") -> TensorDictModule:
+                    in_key: str = keys.Z, out_key: str = keys.LEG_LOGITS) -> TensorDictModule:
     return TensorDictModule(Recognizer(latent_dim, hidden), in_keys=[in_key], out_keys=[out_key])

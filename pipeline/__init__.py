@@ -6,4 +6,4 @@ ENV_ID = "MotorStuckQuadruped-v0"
 """The gymnasium id; registered by name so that importing ``pipeline`` pulls in no torch."""
 
 if ENV_ID not in _gym.registry:
-    _gym.register(id=ENV_ID, entry_point="pipeline.gym_env:MotorStuckQuadrupedEnv")
+    _gym.register(id=ENV_ID, entry_point="pipeline.envs.gym_env:MotorStuckQuadrupedEnv")

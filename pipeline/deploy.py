@@ -15,158 +15,17 @@ Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import os
 import sys
 
-import numpy as np
-
-from pipeline import keys
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail, finite_float
-from pipeline.command_filter import ButterworthFilter, FilterConfig
-from pipeline.env_config import EnvConfig, make_gait
-from pipeline.episode import STEP_ARRAYS, episode_record, write_outputs
-from pipeline.faults import Fault, parse_stuck, reference_leg_avoiding
-from pipeline.noise import std_vector
-from pipeline.robots import JOINT_NAMES, LEGS, make_robot
-from pipeline.sim import QuadrupedSim, SimConfig
-
-FORMAT = "motorstuck/deploy/1"
-"""``deploy.json``'s format tag; ``pipeline.export`` writes it (export imports torch, this file not)."""
-CONTROL_HZ = 50.0
-
-
-def session(path: str):
-    """One intra-op thread: a 50 Hz loop of small graphs gains nothing from a thread pool."""
-    import onnxruntime as ort
-
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = 1
-    options.inter_op_num_threads = 1
-    return ort.InferenceSession(path, options, providers=["CPUExecutionProvider"])
-
-
-class OnnxPolicy:
-    """The three exported graphs of a directory, checked against its ``deploy.json``."""
-
-    def __init__(self, directory: str):
-        path = os.path.join(directory, "deploy.json")
-        if not os.path.isdir(directory):
-            raise CliError(f"--onnx {directory} is not a directory; valid: the output of pipeline.export")
-        if not os.path.isfile(path):
-            raise CliError(f"{directory} has no deploy.json; valid: a directory written by pipeline.export")
-        try:
-            with open(path) as f:
-                self.config = json.load(f)
-        except (OSError, ValueError) as err:
-            raise CliError(f"{path} is not valid JSON ({err})") from None
-        if not isinstance(self.config, dict) or self.config.get("format") != FORMAT:
-            raise CliError(f"{path} is not a {FORMAT} file; valid: a directory written by pipeline.export")
-        self.sessions = {}
-        for name, spec in self.config["graphs"].items():
-            file = os.path.join(directory, spec["file"])
-            try:
-                sess = session(file)
-            except Exception as err:  # onnxruntime raises its own classes for every kind of bad file
-                raise CliError(f"{file} is not a loadable ONNX graph ({type(err).__name__})") from None
-            inputs = [i.name for i in sess.get_inputs()]
-            outputs = [o.name for o in sess.get_outputs()]
-            if inputs != spec["inputs"] or outputs != spec["outputs"]:
-                raise CliError(f"{file} has inputs {inputs} and outputs {outputs}; deploy.json says "
-                               f"{spec['inputs']} and {spec['outputs']}")
-            self.sessions[name] = sess
-        self.latent_dim = int(self.config["latent_dim"])
-        self.bound = float(self.config["action"]["bound_rad"])
-        self._check_shapes()
-
-    def _check_shapes(self) -> None:
-        """A mismatched directory (graphs from different runs) fails here, not mid-episode."""
-        obs = sum(n for _, n in self.config["observation_layout"])
-        trans = sum(n for _, n in self.config["context_layout"])
-        expect = {("actor", "observation"): obs, ("actor", "z"): self.latent_dim,
-                  ("recognizer", "z"): self.latent_dim, ("encoder", "context"): trans}
-        for (graph, name), size in expect.items():
-            shape = {i.name: i.shape for i in self.sessions[graph].get_inputs()}[name]
-            if shape[-1] != size:
-                raise CliError(f"{graph}.onnx input {name!r} has size {shape[-1]}; deploy.json implies "
-                               f"{size} (graphs and deploy.json from different exports?)")
-
-    def act(self, observation: np.ndarray, z: np.ndarray) -> np.ndarray:
-        feed = {"observation": observation[None].astype(np.float32), "z": z[None].astype(np.float32)}
-        return self.sessions["actor"].run(None, feed)[0][0]
-
-    def posterior(self, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        loc, var = self.sessions["encoder"].run(None, {"context": context.astype(np.float32)})
-        return loc, var
-
-    def leg_probs(self, z: np.ndarray) -> np.ndarray:
-        return self.sessions["recognizer"].run(None, {"z": z[None].astype(np.float32)})[0][0]
-
-
-def state_vector(state: dict) -> np.ndarray:
-    return np.concatenate([np.asarray(state[k], dtype=np.float32).reshape(-1) for k, _ in keys.STATE_LAYOUT])
-
-
-def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *, seed: int = 0,
-               filter_config: FilterConfig = FilterConfig(), interpolation: bool = True,
-               noise: bool = True, adapt: bool = True,
-               true_leg: str | None = None) -> tuple[dict[str, np.ndarray], dict]:
-    """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``."""
-    # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
-    # with it sees the same command path here.
-    sim = QuadrupedSim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
-    gait = make_gait(robot, env_config, ref_leg=policy.config.get("initial_reference_leg", "FL"))
-    rng = np.random.default_rng(seed)
-    std = std_vector().astype(np.float32) if noise else np.zeros(keys.STATE_DIM, dtype=np.float32)
-    adapt_steps = int(policy.config["adapt_steps"])
-    filt = ButterworthFilter(12, filter_config, rate_hz=CONTROL_HZ) if filter_config.enabled else None
-
-    def sense(state):
-        return state_vector(state) + rng.standard_normal(keys.STATE_DIM).astype(np.float32) * std
-
-    state = sim.reset(fault, target_vel=env_config.target_vel)
-    gait.reset()
-    start = np.asarray(state[keys.BASE_POS]).copy()
-    obs, z = sense(state), np.zeros(policy.latent_dim, dtype=np.float32)
-    context, adaptation = [], None
-    rows = {name: [] for name in (*STEP_ARRAYS, "q_ref", "reward", "done", "terminated", "sim_unstable")}
-    for step in range(env_config.max_steps):
-        q_ref = gait.command().astype(np.float32)
-        action = policy.act(obs, z)
-        residual = np.clip(filt(action) if filt else action, -policy.bound, policy.bound)
-        target = np.clip(q_ref + residual, robot.joint_lower, robot.joint_upper)
-        state = sim.step(target)
-        gait.update(state[keys.FOOT_CONTACT])
-        next_obs = sense(state)
-        fell, truncated = bool(state["fell"]), step + 1 >= env_config.max_steps
-        for name, key in STEP_ARRAYS.items():
-            rows[name].append(np.asarray(state[key], dtype=np.float32))
-        rows["q_ref"].append(q_ref)
-        rows["reward"].append(np.float32(state[keys.REWARD]))
-        rows["done"].append(fell or truncated)
-        rows["terminated"].append(fell)
-        rows["sim_unstable"].append(bool(state[keys.UNSTABLE]))
-        if adapt and adaptation is None:
-            context.append(np.concatenate([obs, action, [state[keys.REWARD]], next_obs]))
-            if len(context) == adapt_steps:  # Algorithm 2: infer z, find the leg, switch
-                loc, _ = policy.posterior(np.stack(context))
-                z = loc.astype(np.float32)
-                probs = policy.leg_probs(z)
-                predicted = LEGS[int(np.argmax(probs))]
-                gait.set_reference_leg(reference_leg_avoiding([predicted]))
-                adaptation = {"adapt_steps": adapt_steps, "predicted_leg": predicted, "true_leg": true_leg,
-                              "reference_leg": gait.ref_leg,
-                              "leg_probabilities": {leg: float(p) for leg, p in zip(LEGS, probs)}}
-        obs = next_obs
-        if fell:
-            break
-    sim.close()
-    data, metrics = episode_record({k: np.stack(v) for k, v in rows.items()}, start, fault, env_config)
-    metrics["reference_leg"] = gait.ref_leg
-    if adaptation is not None:
-        metrics["adaptation"] = adaptation
-    return data, metrics
+from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
+from pipeline.evaluation.records import write_outputs
+from pipeline.world.command_filter import FilterConfig
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import parse_stuck
+from pipeline.world.robots import JOINT_NAMES, make_robot
+from pipeline.world.sim import SimConfig
 
 
 def parse_args(argv):

@@ -24,31 +24,26 @@ from tqdm import tqdm
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
-from pipeline.agent import Agent  # noqa: E402
-from pipeline.buffers import TaskBuffers  # noqa: E402
-from pipeline.cli import BAD_INPUT, fail, preset_config  # noqa: E402
-from pipeline.env import EnvConfig  # noqa: E402
-from pipeline.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
-from pipeline.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
-from pipeline.losses import make_loss, make_optimizer  # noqa: E402
-from pipeline.make_env import make_env, set_reference_legs  # noqa: E402
-from pipeline.meta_sac import total_loss  # noqa: E402
-from pipeline.plots import plot_learning_curves  # noqa: E402
-from pipeline.robots import LEGS, make_robot  # noqa: E402
-from pipeline.run import RunSpec, task_splits, validate_config  # noqa: E402
-from pipeline.sim import SimConfig  # noqa: E402
-from pipeline.training import (  # noqa: E402
-    MetricLog,
-    Timer,
-    ZSource,
-    load_checkpoint,
-    make_collector,
-    restore,
-    round_stats,
-    save_checkpoint,
-    snapshot,
-    store_round,
-)
+
+from pipeline.cli import parse_config, run_recipe  # noqa: E402
+from pipeline.envs.stack import find_rag, find_transform, make_env, set_reference_legs  # noqa: E402
+from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
+from pipeline.learn.agent import Agent  # noqa: E402
+from pipeline.learn.buffers import TaskBuffers  # noqa: E402
+from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
+from pipeline.learn.collection import ZSource, make_collector, round_stats, store_round  # noqa: E402
+from pipeline.learn.logging import MetricLog, RunClock  # noqa: E402
+from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
+from pipeline.learn.meta_sac import total_loss  # noqa: E402
+from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
+from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
+from pipeline.world.env_config import EnvConfig  # noqa: E402
+from pipeline.world.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
+from pipeline.world.robots import LEGS, make_robot  # noqa: E402
+from pipeline.world.sim import SimConfig  # noqa: E402
+from transforms import FaultInjection  # noqa: E402
 
 
 @dataclass
@@ -130,7 +125,7 @@ class Config:
     recognizer_hidden: tuple[int, ...] = (200, 200, 200)
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (256, 256)
-    residual_bound: float = 0.15
+    residual_bound: float = DEFAULT_RESIDUAL_BOUND
     """Largest residual per joint (rad; the paper gives none). Chosen on the training reward:
     with 0.3 the reward per step fell from +0.3 (the RAG alone) to -0.4 once the actor moved
     and was still -0.08 after 80k frames; with 0.15 it rose to about +0.7 by 115k frames."""
@@ -171,7 +166,7 @@ PRESETS = {
 
 
 def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
-    return preset_config(config_class, PRESETS, list(sys.argv[1:] if argv is None else argv))
+    return parse_config(config_class, PRESETS, argv)
 
 
 def main(cfg: Config) -> dict:
@@ -201,7 +196,7 @@ def main(cfg: Config) -> dict:
                 if per_robot and cfg.use_context else ["FL"] * n)
     env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,
                    residual=cfg.residual, residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
-    faults, rag = env.transform[0], env.transform[-1]
+    faults, rag = find_transform(env, FaultInjection), find_rag(env)
     switch_prior = cfg.prior_reference == "FL"  # validated: only with a RAG
     legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
@@ -220,7 +215,7 @@ def main(cfg: Config) -> dict:
     buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
                           batch_size=cfg.batch_size, context_batch_size=cfg.context_batch_size)
 
-    log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), Timer()
+    log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
     frames, rounds, updates = (restore(state, parts, faults=faults, log=log, timer=timer)
                                if state is not None else (0, 0, 0))
@@ -268,7 +263,9 @@ def main(cfg: Config) -> dict:
                     updates += 1
             first_losses = first_losses or {k: float(v) for k, v in losses.items()}
             stats.update({f"train/{k}": float(v) for k, v in losses.items()})
-        stats.update({"time/collect_s": timer.totals["collect"], "time/update_s": timer.totals["update"],
+        totals = timer.totals
+        stats.update({"time/collect_s": totals.get("collect", 0.0),
+                      "time/update_s": totals.get("update", 0.0),
                       "time/updates": updates, "train/curriculum_level": faults.level})
         log.log(stats, frames)
         bar.update(1)
@@ -298,10 +295,7 @@ def main(cfg: Config) -> dict:
 
 def cli(config_class: type = Config) -> None:
     """``python recipes/<name>.py ...``: bad input gets one line and exit 2."""
-    try:
-        main(parse(None, config_class))
-    except BAD_INPUT as err:
-        sys.exit(fail(err))
+    run_recipe(main, config_class, PRESETS, __doc__)
 
 
 if __name__ == "__main__":

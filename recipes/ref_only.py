@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from pipeline.cli import BAD_INPUT, CliError, fail, preset_config  # noqa: E402
-from pipeline.evaluate import evaluate, format_table, write_results  # noqa: E402
-from pipeline.robots import make_robot  # noqa: E402
-from pipeline.run import RunSpec, task_splits  # noqa: E402
+from pipeline.cli import parse_config, run_recipe  # noqa: E402
+from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
+from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
+from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.world.robots import make_robot  # noqa: E402
 
 PRESETS = {"smoke": dict(eval_seconds=1.0), "quick": {}, "paper": {}}
 
@@ -47,8 +48,7 @@ class Config:
 
 
 def main(cfg: Config) -> dict:
-    if cfg.experiment not in ("forward", "diagonal"):
-        raise CliError(f"unknown experiment {cfg.experiment!r}; valid choices: forward, diagonal")
+    validate_config(cfg)
     splits = task_splits(cfg.experiment)
     robot = make_robot(cfg.robot, cfg.urdf)
     name = cfg.run_name or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
@@ -67,11 +67,8 @@ def main(cfg: Config) -> dict:
 
 
 def parse(argv: list[str] | None = None) -> Config:
-    return preset_config(Config, PRESETS, list(sys.argv[1:] if argv is None else argv))
+    return parse_config(Config, PRESETS, argv)
 
 
 if __name__ == "__main__":
-    try:
-        main(parse())
-    except BAD_INPUT as err:
-        sys.exit(fail(err))
+    run_recipe(main, Config, PRESETS, __doc__)

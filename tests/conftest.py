@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from pipeline.robots import LITE3_ENV_VAR
+from pipeline.world.robots import LITE3_ENV_VAR
 
 torch.set_num_threads(1)
 

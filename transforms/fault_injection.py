@@ -10,9 +10,8 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
-from pipeline import keys
-from pipeline.env import reset_mask
-from pipeline.faults import (
+from pipeline.world import keys
+from pipeline.world.faults import (
     MAX_STUCK,
     NUM_LEVELS,
     Fault,
@@ -20,9 +19,7 @@ from pipeline.faults import (
     check_joint,
     sample_angle,
 )
-
-TASK_ID = "task_id"
-"""Index of the sampled task in the transform's task list (-1 for a fixed fault)."""
+from transforms.reset import reset_mask
 
 
 class FaultInjection(Transform):
@@ -30,8 +27,9 @@ class FaultInjection(Transform):
 
     A task is a joint name or a tuple of 1..6 joint names; each stuck angle is drawn
     from the curriculum ``level`` of Table IV (settable while training runs). The
-    choice travels to the simulator in the reset tensordict (``fault_mask`` /
-    ``fault_angle``, read by the env); every output carries ``task_id``, and the
+    choice travels to the simulator in the reset tensordict (``keys.FAULT_KIND`` /
+    ``keys.FAULT_VALUE``, read by the env); a fixed fault may be of any registered kind
+    (``parse_faults(["FL_knee=free"])``). Every output carries ``task_id``, and the
     current faults are in ``self.faults`` (one per robot). Per-step outputs stay
     lean on purpose: each extra key costs TorchRL time on every step.
     """
@@ -39,7 +37,7 @@ class FaultInjection(Transform):
     def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (),
                  fault: Fault | Sequence[Fault] | None = None, level: int = 0, per_env: bool = False,
                  seed: int | None = None):
-        super().__init__(in_keys=[], out_keys=[TASK_ID])
+        super().__init__(in_keys=[], out_keys=[keys.TASK_ID])
         if fault is None and not tasks:
             raise FaultError("FaultInjection needs a task set or a fixed fault")
         if fault is not None and not isinstance(fault, Fault):
@@ -93,24 +91,24 @@ class FaultInjection(Transform):
             tensordict = TensorDict({}, batch_size=batch)
         for i in np.flatnonzero(reset_mask(tensordict, n)):
             self.faults[i], self.task_index[i] = self.sample(i)
-        mask = np.stack([f.mask for f in self.faults])
-        angle = np.stack([f.angle_vector for f in self.faults])  # float64: angles reach the sim exactly
-        tensordict.set(keys.FAULT_MASK, torch.from_numpy(mask).reshape(*batch, -1))
-        tensordict.set(keys.FAULT_ANGLE, torch.from_numpy(angle).reshape(*batch, -1))
+        kind, value = (np.stack(a) for a in zip(*(f.to_arrays() for f in self.faults)))
+        tensordict.set(keys.FAULT_KIND, torch.from_numpy(kind).reshape(*batch, -1))
+        # float64: stuck angles reach the sim exactly
+        tensordict.set(keys.FAULT_VALUE, torch.from_numpy(value).reshape(*batch, -1))
         return tensordict
 
     def _task_tensor(self) -> torch.Tensor:
         return torch.from_numpy(self.task_index.copy()).reshape(*self.parent.batch_size, 1)
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        tensordict_reset.set(TASK_ID, self._task_tensor())
+        tensordict_reset.set(keys.TASK_ID, self._task_tensor())
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        next_tensordict.set(TASK_ID, self._task_tensor())
+        next_tensordict.set(keys.TASK_ID, self._task_tensor())
         return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        observation_spec[TASK_ID] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.int64,
+        observation_spec[keys.TASK_ID] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.int64,
                                               device=observation_spec.device)
         return observation_spec

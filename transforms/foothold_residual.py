@@ -11,15 +11,15 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from pipeline.gait import inverse_kinematics
+from pipeline.world.command import compose_foothold
 from transforms.rag_residual import RAGResidual
 
 
 class FootholdResidual(RAGResidual):
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.in_keys_inv[0]
-        offsets = tensordict.get(key).clamp(-self.bound, self.bound)
+        offsets = tensordict.get(key)
         flat = offsets.reshape(-1, 4, 3).numpy().astype(np.float64)
-        q = np.stack([inverse_kinematics(gait.foot_targets() + d, gait.robot)
+        q = np.stack([compose_foothold(gait.foot_targets(), d, self.bound, gait.robot)
                       for gait, d in zip(self._ensure_gaits(), flat)]).astype(np.float32)
         return tensordict.set(key, torch.from_numpy(q).reshape(offsets.shape))

@@ -9,8 +9,8 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs import Transform
 
-from pipeline import keys
-from pipeline.noise import TABLE_III_STD, std_vector
+from pipeline.world import keys
+from pipeline.world.noise import TABLE_III_STD, std_vector
 
 
 class ObservationNoise(Transform):

@@ -1,7 +1,7 @@
 """RAGResidual: the policy's action becomes a residual over the RAG's command.
 
 ``q* = a + a'`` (section III-C): the transform keeps the closed-loop reference
-action generator (``pipeline.gait.ReferenceGait``), writes its reference command
+action generator (``pipeline.world.gait.ReferenceGait``), writes its reference command
 ``q_ref`` into every state, and on the way in adds the clipped residual to it.
 """
 
@@ -15,9 +15,10 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Transform
 
-from pipeline import keys
-from pipeline.env import reset_mask
-from pipeline.gait import ReferenceGait
+from pipeline.world import keys
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND, compose_command
+from pipeline.world.gait import ReferenceGait
+from transforms.reset import reset_mask
 
 
 class RAGResidual(Transform):
@@ -27,7 +28,8 @@ class RAGResidual(Transform):
     """
 
     def __init__(self, contact_key: str = keys.FOOT_CONTACT, out_key: str = keys.Q_REF,
-                 action_key: str = keys.ACTION, *, gait: ReferenceGait, bound: float = 0.3):
+                 action_key: str = keys.ACTION, *, gait: ReferenceGait,
+                 bound: float = DEFAULT_RESIDUAL_BOUND):
         super().__init__(in_keys=[contact_key], out_keys=[out_key],
                          in_keys_inv=[action_key], out_keys_inv=[action_key])
         if bound <= 0:
@@ -73,9 +75,8 @@ class RAGResidual(Transform):
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.in_keys_inv[0]
-        residual = tensordict.get(key).clamp(-self.bound, self.bound)
-        tensordict.set(key, residual + tensordict.get(self.out_keys[0]))
-        return tensordict
+        return tensordict.set(key, compose_command(tensordict.get(self.out_keys[0]), tensordict.get(key),
+                                                   self.bound))
 
     def transform_action_spec(self, action_spec: Composite) -> Composite:
         inner = action_spec[self.in_keys_inv[0]]

@@ -12,13 +12,14 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Transform
 
-from pipeline import keys
-from pipeline.robots import RobotSpec
+from pipeline.world import keys
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND, compose_command
+from pipeline.world.robots import RobotSpec
 
 
 class StandingResidual(Transform):
     def __init__(self, out_key: str = keys.Q_REF, action_key: str = keys.ACTION, *, robot: RobotSpec,
-                 bound: float = 0.8):
+                 bound: float = DEFAULT_RESIDUAL_BOUND):
         super().__init__(in_keys=[], out_keys=[out_key], in_keys_inv=[action_key], out_keys_inv=[action_key])
         if bound <= 0:
             raise ValueError(f"residual bound must be positive, got {bound}")
@@ -36,7 +37,7 @@ class StandingResidual(Transform):
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.in_keys_inv[0]
-        return tensordict.set(key, tensordict.get(key).clamp(-self.bound, self.bound) + self.q_init)
+        return tensordict.set(key, compose_command(self.q_init, tensordict.get(key), self.bound))
 
     def transform_action_spec(self, action_spec: Composite) -> Composite:
         inner = action_spec[self.in_keys_inv[0]]

@@ -17,7 +17,7 @@ from modules import (
     make_value,
     product_of_gaussians,
 )
-from pipeline.buffers import transition_dim
+from pipeline.learn.buffers import transition_dim
 
 OBS, ACT, Z = 37, 12, 5
 

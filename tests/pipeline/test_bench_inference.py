@@ -3,7 +3,7 @@
 import pytest
 
 from pipeline.bench import main
-from pipeline.bench_inference import bench_inference, report
+from pipeline.benchmarks.inference import bench_inference, report
 
 
 def test_bench_inference_reports_every_case():

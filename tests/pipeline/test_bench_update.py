@@ -3,8 +3,8 @@
 import pytest
 import torch
 
-from pipeline.agent import AgentConfig
-from pipeline.bench_update import PlainMetaSAC, _data, bench_update
+from pipeline.benchmarks.update import PlainMetaSAC, _data, bench_update
+from pipeline.learn.agent import AgentConfig
 
 SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pipeline.command_filter import ButterworthFilter, FilterConfig
-from pipeline.sim import interpolate
+from pipeline.world.command_filter import ButterworthFilter, FilterConfig
+from pipeline.world.sim import interpolate
 
 RATE = 50.0
 

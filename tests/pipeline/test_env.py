@@ -9,13 +9,16 @@ from gymnasium.utils.env_checker import check_env
 from torchrl.envs import check_env_specs
 
 import pipeline  # noqa: F401  (registers the gymnasium id)
-from pipeline import bench, keys
-from pipeline.env import EnvConfig, QuadrupedEnv
-from pipeline.faults import Fault
-from pipeline.gym_env import ENV_ID
-from pipeline.make_env import make_env
-from pipeline.robots import make_robot
-from pipeline.sim import SimConfig
+from pipeline import bench
+from pipeline.envs.gym_env import ENV_ID
+from pipeline.envs.quadruped import QuadrupedEnv
+from pipeline.envs.stack import find_transform, make_env
+from pipeline.world import keys
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import Fault
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
+from transforms import FaultInjection
 
 SHORT = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=0.2)
 
@@ -59,11 +62,11 @@ def test_blown_up_simulation_ends_the_episode_with_a_flag():
 def test_batched_env_resets_only_the_done_robot():
     env = make_env(make_robot("a1"), SHORT, tasks=["FL_knee", "HR_hip"], level=3, num_envs=2, seed=1)
     td = env.reset()
-    faults_before = list(env.transform[0].faults)
+    faults_before = list(find_transform(env, FaultInjection).faults)
     td = env.rollout(3, zero_policy, auto_reset=False, tensordict=td)[..., -1]["next"]
     reset = torch.tensor([[True], [False]])
     out = env.reset(td.set("_reset", reset))
-    faults_after = env.transform[0].faults
+    faults_after = find_transform(env, FaultInjection).faults
     assert faults_after[1] == faults_before[1]
     assert env.base_env._steps.tolist() == [0, 3]
     assert out[keys.BASE_POS].shape == (2, 3)
@@ -118,8 +121,8 @@ def test_env_runs_inside_parallel_env():
 
 
 def test_command_ramp_steps_through_the_interpolated_substeps():
-    from pipeline.faults import parse_stuck
-    from pipeline.sim import QuadrupedSim, interpolate
+    from pipeline.world.faults import parse_stuck
+    from pipeline.world.sim import QuadrupedSim, interpolate
 
     robot = make_robot("a1")
     fault = parse_stuck(["FR_knee=2.0"], robot)

@@ -11,15 +11,16 @@ import pytest
 import torch
 
 from pipeline import deploy, rollout
-from pipeline.adaptation import Adaptive
-from pipeline.agent import Agent, AgentConfig
-from pipeline.command_filter import FilterConfig
-from pipeline.env_config import EnvConfig
-from pipeline.export import PARITY_TOL, example_inputs, export, graph_modules, parity, session
-from pipeline.faults import Fault, parse_stuck
-from pipeline.robots import make_robot
-from pipeline.sim import SimConfig
-from pipeline.training import save_checkpoint
+from pipeline.deployment.export import PARITY_TOL, example_inputs, export, graph_modules, parity
+from pipeline.deployment.loop import session
+from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.training import save_checkpoint
+from pipeline.world.command_filter import FilterConfig
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import Fault, parse_stuck
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
 from transforms import ObservationNoise
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.faults import (
+from pipeline.world.faults import (
     MAX_STUCK,
     Fault,
     FaultError,
@@ -16,7 +16,7 @@ from pipeline.faults import (
     sample_angle,
     uninjured_reference_leg,
 )
-from pipeline.robots import JOINT_NAMES, make_robot
+from pipeline.world.robots import JOINT_NAMES, make_robot
 
 # -- parse_stuck --------------------------------------------------------------------------------
 

@@ -6,7 +6,7 @@ import numpy as np
 import pybullet
 import pytest
 
-from pipeline.gait import (
+from pipeline.world.gait import (
     GaitParams,
     ReferenceGait,
     bezier,
@@ -18,7 +18,7 @@ from pipeline.gait import (
     leg_clocks,
     leg_phase,
 )
-from pipeline.robots import LEGS, STANDING_POSE, make_robot
+from pipeline.world.robots import LEGS, STANDING_POSE, make_robot
 
 PARAMS = GaitParams(swing_time=0.2, stance_time=0.2)
 

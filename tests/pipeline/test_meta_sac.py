@@ -3,15 +3,15 @@
 import torch
 from tensordict import TensorDict
 
-from pipeline.adaptation import Adaptive
-from pipeline.agent import Agent, AgentConfig
-from pipeline.buffers import CONTEXT, TaskBuffers, transition_dim
-from pipeline.env import EnvConfig
-from pipeline.faults import parse_stuck
-from pipeline.meta_sac import MetaSACLoss, total_loss
-from pipeline.robots import make_robot
-from pipeline.rollout import run_episodes
-from pipeline.sim import SimConfig
+from pipeline.evaluation.episodes import run_episodes
+from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.buffers import CONTEXT, TaskBuffers, transition_dim
+from pipeline.learn.meta_sac import MetaSACLoss, total_loss
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import parse_stuck
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
 
 T, B, C = 2, 8, 6
 SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.rewards import WEIGHTS, episode_metrics, reward_terms, total_reward
+from pipeline.world.rewards import WEIGHTS, episode_metrics, reward_terms, total_reward
 
 TARGET = np.array([0.5, 0.0])
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from pipeline import rollout
-from pipeline.env import EnvConfig
-from pipeline.faults import parse_stuck
-from pipeline.robots import make_robot
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import parse_stuck
+from pipeline.world.robots import make_robot
 
 SECONDS, SPEED = 10.0, 0.5
 

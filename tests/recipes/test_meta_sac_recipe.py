@@ -66,7 +66,7 @@ def test_resume_continues_the_counters(smoke_run, tmp_path):
 
 
 def test_resume_continues_the_time_totals(tmp_path):
-    from pipeline.training import load_checkpoint, save_checkpoint
+    from pipeline.learn.training import load_checkpoint, save_checkpoint
 
     part = _run(tmp_path, "part", "--total-frames", "240")
     path = str(Path(part["run_dir"]) / "checkpoints/last.pt")

@@ -58,8 +58,8 @@ def test_variants_differ_in_what_they_claim(runs):
 def test_redq_trains_the_shared_actor():
     from tensordict import TensorDict
 
-    from pipeline.agent import Agent, AgentConfig
-    from pipeline.redq import REDQAgentLoss
+    from pipeline.learn.agent import Agent, AgentConfig
+    from pipeline.learn.redq import REDQAgentLoss
 
     torch.manual_seed(0)
     agent = Agent(AgentConfig(actor_hidden=(16,), critic_hidden=(16,), encoder_hidden=(8,),
@@ -84,7 +84,7 @@ def test_redq_trains_the_shared_actor():
 
 
 def test_compare_builds_json_and_every_plot(runs, tmp_path):
-    from pipeline.compare import compare
+    from pipeline.evaluation.compare import compare
 
     dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
     result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
@@ -139,7 +139,7 @@ def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
 def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
     import shutil
 
-    from pipeline.compare import compare
+    from pipeline.evaluation.compare import compare
 
     bare = tmp_path / "bare"
     shutil.copytree(runs["part_sac"]["run_dir"], bare, ignore=shutil.ignore_patterns("checkpoints"))
@@ -152,7 +152,7 @@ def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
 def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
     import shutil
 
-    from pipeline.compare import job_command
+    from pipeline.evaluation.compare import job_command
 
     name = "part_sac__smoke__seed0"
     keep_checkpoint = shutil.ignore_patterns("results.json")

@@ -2,10 +2,10 @@
 
 import pytest
 
-from pipeline.env import EnvConfig
-from pipeline.make_env import make_env
-from pipeline.robots import make_robot
-from pipeline.sim import SimConfig
+from pipeline.envs.stack import make_env
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
 
 ROBOT = make_robot("a1")
 SHORT = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=0.2)

@@ -8,11 +8,11 @@ import torch
 from torchrl.envs import check_env_specs
 from torchrl.envs.utils import step_mdp
 
-from pipeline import keys
-from pipeline.env import EnvConfig
-from pipeline.faults import FORWARD_TASKS, FaultError, curriculum_range, parse_stuck
-from pipeline.robots import JOINT_NAMES, make_robot
-from pipeline.sim import SimConfig
+from pipeline.world import keys
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import FORWARD_TASKS, FaultError, curriculum_range, parse_stuck
+from pipeline.world.robots import JOINT_NAMES, make_robot
+from pipeline.world.sim import SimConfig
 from transforms import FaultInjection
 from transforms.fault_injection import TASK_ID
 

@@ -8,7 +8,7 @@ from tensordict import TensorDict
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import EnvBase, TransformedEnv, check_env_specs
 
-from pipeline import keys
+from pipeline.world import keys
 from transforms import TABLE_III_STD, ObservationNoise
 
 

@@ -7,13 +7,13 @@ import torch
 from torchrl.envs import check_env_specs
 from torchrl.envs.utils import step_mdp
 
-from pipeline import keys
-from pipeline.env import EnvConfig
-from pipeline.faults import parse_stuck
-from pipeline.gait import ReferenceGait
-from pipeline.make_env import make_gait
-from pipeline.robots import make_robot
-from pipeline.sim import SimConfig
+from pipeline.envs.stack import make_gait
+from pipeline.world import keys
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import parse_stuck
+from pipeline.world.gait import ReferenceGait
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
 from transforms import RAGResidual
 
 ROBOT = make_robot("a1")

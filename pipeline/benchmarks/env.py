@@ -1,0 +1,85 @@
+"""Benchmarks (not timed tests).
+
+    python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
+    python -m pipeline.bench update [--json FILE]
+    python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
+
+``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
+over ``QuadrupedSim`` driven by the numpy gait (no torch) and (b) the full TorchRL
+env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
+and prints control steps/s for both and the ratio b/a (target: at least 0.85).
+The two are interleaved over several rounds and the best round of each is kept,
+so a burst of load from other processes on this shared machine hurts neither.
+``update`` and ``inference`` are described in ``pipeline.benchmarks.update`` and
+``pipeline.benchmarks.inference``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+
+from pipeline.cli import robot_from_args
+from pipeline.envs.stack import make_env, make_gait
+from pipeline.world import keys
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import Fault
+from pipeline.world.sim import QuadrupedSim
+
+
+def _bare(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
+    sims = [QuadrupedSim(robot, config.sim, seed=i) for i in range(num_envs)]
+    gaits = [make_gait(robot, config) for _ in range(num_envs)]
+    for sim, gait in zip(sims, gaits):
+        sim.reset(target_vel=config.target_vel)
+        gait.reset()
+    start = time.perf_counter()
+    for _ in range(steps):
+        for sim, gait in zip(sims, gaits):
+            out = sim.step(gait.command())
+            gait.update(out[keys.FOOT_CONTACT])
+            if out["fell"]:
+                sim.reset(target_vel=config.target_vel)
+                gait.reset()
+    elapsed = time.perf_counter() - start
+    for sim in sims:
+        sim.close()
+    return steps * num_envs / elapsed
+
+
+def _torchrl(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
+    # FaultInjection stays in the stack but locks nothing, so both sides simulate the same robot.
+    env = make_env(robot, config, fault=Fault(), num_envs=num_envs)
+    zero = torch.zeros(num_envs, 12)
+
+    def policy(td):
+        return td.set(keys.ACTION, zero)
+
+    env.rollout(3, policy)  # warm up spec caches
+    td = env.reset()  # resets are outside the timing, as in the bare loop
+    start = time.perf_counter()
+    env.rollout(steps, policy, break_when_any_done=False, auto_reset=False, tensordict=td)
+    elapsed = time.perf_counter() - start
+    env.close()
+    return steps * num_envs / elapsed
+
+
+def bench_env(args) -> dict:
+    torch.set_num_threads(1)
+    robot = robot_from_args(args)
+    config = EnvConfig()
+    rows = []
+    for n in args.num_envs:
+        bare, full = [], []
+        for _ in range(args.rounds):
+            bare.append(_bare(robot, config, args.steps, n))
+            full.append(_torchrl(robot, config, args.steps, n))
+        row = {"num_envs": n, "bare_steps_per_s": max(bare), "torchrl_steps_per_s": max(full),
+               "ratio": max(full) / max(bare), "bare_all": bare, "torchrl_all": full}
+        rows.append(row)
+        print(f"robot {robot.name}, {n} robot(s) per env: bare PyBullet+gait "
+              f"{row['bare_steps_per_s']:.1f} steps/s, TorchRL env {row['torchrl_steps_per_s']:.1f} "
+              f"steps/s, ratio {row['ratio']:.3f} (target >= 0.85)", flush=True)
+    return {"robot": robot.name, "steps_per_round": args.steps, "rounds": args.rounds,
+            "sim_hz": config.sim.sim_hz, "action_repeat": config.sim.action_repeat, "rows": rows}

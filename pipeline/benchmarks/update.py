@@ -1,0 +1,187 @@
+"""``python -m pipeline.bench update``: one meta-SAC gradient step, project vs plain torch.
+
+Both sides do the same arithmetic on the same data: context encoder -> z (product of
+Gaussians, reparameterised), KL, twin Q on the full batch against the target V, the
+actor loss with Q held fixed, the V loss of eq. (5), the alpha and recognizer losses,
+one backward, one Adam step and the Polyak update of V. The plain side is written
+directly with ``nn.Sequential`` and tensors; the project side is ``MetaSACLoss`` over
+the TensorDict modules. Rounds are interleaved and each side's best is kept.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+
+import torch
+from tensordict import TensorDict
+from torch import nn
+
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.buffers import transition_dim
+from pipeline.learn.meta_sac import MetaSACLoss, total_loss
+
+
+def _mlp(sizes: list[int]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [nn.Linear(a, b), nn.ReLU()]
+    return nn.Sequential(*layers[:-1])
+
+
+class PlainMetaSAC(nn.Module):
+    """The same networks and losses as ``MetaSACLoss``, in plain torch."""
+
+    def __init__(self, config: AgentConfig, obs: int = 37, act: int = 12, gamma: float = 0.99,
+                 kl_weight: float = 0.1, tau: float = 5e-3):
+        super().__init__()
+        z, self.z_dim, self.act, self.bound = config.latent_dim, config.latent_dim, act, config.residual_bound
+        self.gamma, self.kl_weight, self.tau = gamma, kl_weight, tau
+        self.encoder = _mlp([transition_dim(obs, act), *config.encoder_hidden, 2 * z])
+        self.recognizer = _mlp([z, *config.recognizer_hidden, 4])
+        self.actor = _mlp([obs + z, *config.actor_hidden, 2 * act])
+        self.q1 = _mlp([obs + act + z, *config.critic_hidden, 1])
+        self.q2 = _mlp([obs + act + z, *config.critic_hidden, 1])
+        self.v = _mlp([obs + z, *config.critic_hidden, 1])
+        self.v_target = copy.deepcopy(self.v).requires_grad_(False)
+        self.log_alpha = nn.Parameter(torch.tensor(0.0))
+
+    def _policy(self, obs, z):
+        loc, raw = self.actor(torch.cat([obs, z], -1)).chunk(2, -1)
+        scale = nn.functional.softplus(raw) + 1e-4
+        u = loc + scale * torch.randn_like(loc)
+        a = torch.tanh(u)
+        log_p = (-0.5 * ((u - loc) / scale) ** 2 - scale.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
+        log_p = log_p - (torch.log(self.bound * (1 - a.pow(2)) + 1e-6)).sum(-1)
+        return self.bound * a, log_p
+
+    def _q(self, params_detached: bool, obs, a, z):
+        x = torch.cat([obs, a, z], -1)
+        if not params_detached:
+            return self.q1(x), self.q2(x)
+        outs = []
+        for net in (self.q1, self.q2):
+            p = {k: v.detach() for k, v in net.named_parameters()}
+            outs.append(torch.func.functional_call(net, p, (x,)))
+        return outs
+
+    def loss(self, b: dict, context: torch.Tensor, legs: torch.Tensor) -> torch.Tensor:
+        t, n = b["obs"].shape[:2]
+        loc, raw = self.encoder(context).chunk(2, -1)
+        var = nn.functional.softplus(raw).clamp_min(1e-7)
+        post_var = 1.0 / (1.0 / var).sum(-2)
+        post_loc = post_var * (loc / var).sum(-2)
+        z = post_loc + post_var.sqrt() * torch.randn_like(post_loc)
+        kl = 0.5 * (post_var + post_loc.pow(2) - 1 - post_var.log()).sum(-1).mean()
+        zr = z[:, None].expand(t, n, self.z_dim).reshape(t * n, -1)
+        zd = zr.detach()
+        flat = {k: v.reshape(t * n, -1) for k, v in b.items()}
+        alpha = self.log_alpha.exp().detach()
+        with torch.no_grad():
+            target = flat["rew"] + self.gamma * (1 - flat["term"]) * self.v_target(
+                torch.cat([flat["next_obs"], zd], -1))
+        q1, q2 = self._q(False, flat["obs"], flat["act"], zr)
+        loss_q = 0.5 * ((q1 - target).pow(2).mean() + (q2 - target).pow(2).mean())
+        a, log_p = self._policy(flat["obs_actor"], zd)
+        q1a, q2a = self._q(True, flat["obs"], a, zd)
+        loss_pi = (alpha * log_p - torch.min(q1a, q2a).squeeze(-1)).mean()
+        loss_alpha = -(self.log_alpha * (log_p.detach() - self.act)).mean()
+        with torch.no_grad():
+            a2, log_p2 = self._policy(flat["obs_actor"], zd)
+            q1b, q2b = self._q(True, flat["obs"], a2, zd)
+            v_target = torch.min(q1b, q2b).squeeze(-1) - alpha * log_p2
+        loss_v = (self.v(torch.cat([flat["obs"], zd], -1)).squeeze(-1) - v_target).pow(2).mean()
+        loss_rec = nn.functional.cross_entropy(self.recognizer(z.detach()), legs)
+        return loss_q + loss_pi + loss_alpha + loss_v + self.kl_weight * kl + loss_rec
+
+    @torch.no_grad()
+    def polyak(self) -> None:
+        for p, tp in zip(self.v.parameters(), self.v_target.parameters()):
+            tp.lerp_(p, self.tau)
+
+
+def _data(tasks: int, batch: int, context: int):
+    g = torch.Generator().manual_seed(0)
+
+    def r(*s):
+        return torch.randn(*s, generator=g)
+
+    raw = {"obs": r(tasks, batch, 37), "obs_actor": r(tasks, batch, 37),
+           "act": (0.3 * torch.tanh(r(tasks, batch, 12))), "rew": r(tasks, batch, 1),
+           "next_obs": r(tasks, batch, 37), "next_obs_actor": r(tasks, batch, 37),
+           "term": torch.zeros(tasks, batch, 1)}
+    td = TensorDict({"observation": raw["obs"], "observation_actor": raw["obs_actor"], "action": raw["act"],
+                     "next": {"observation": raw["next_obs"], "observation_actor": raw["next_obs_actor"],
+                              "reward": raw["rew"], "done": raw["term"].bool(),
+                              "terminated": raw["term"].bool()}}, [tasks, batch])
+    return raw, td, r(tasks, context, transition_dim()), torch.arange(tasks) % 4
+
+
+def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: int = 20, rounds: int = 3,
+                 config: AgentConfig = AgentConfig()) -> dict:
+    torch.manual_seed(0)
+    raw, td, ctx, legs = _data(tasks, batch, context)
+    agent = Agent(config)
+    project = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                          recognizer=agent.recognizer)
+    updater = project.target_updater(5e-3)
+    opt_project = torch.optim.Adam(project.parameters(), lr=3e-4)
+    plain = PlainMetaSAC(config)
+    opt_plain = torch.optim.Adam([p for p in plain.parameters() if p.requires_grad], lr=3e-4)
+
+    def project_step():
+        losses = project(td, ctx, legs)
+        opt_project.zero_grad()
+        total_loss(losses).backward()
+        opt_project.step()
+        updater.step()
+
+    def plain_step():
+        loss = plain.loss(raw, ctx, legs)
+        opt_plain.zero_grad()
+        loss.backward()
+        opt_plain.step()
+        plain.polyak()
+
+    times = {"project": [], "plain": []}
+    for fn in (project_step, plain_step):
+        for _ in range(3):
+            fn()  # warm-up
+    for _ in range(rounds):
+        for name, fn in (("project", project_step), ("plain", plain_step)):
+            start = time.perf_counter()
+            for _ in range(steps):
+                fn()
+            times[name].append((time.perf_counter() - start) / steps)
+    best = {k: min(v) for k, v in times.items()}
+    return {"tasks": tasks, "batch_size": batch, "context_batch_size": context, "steps_per_round": steps,
+            "rounds": rounds, "project_ms": 1e3 * best["project"], "plain_ms": 1e3 * best["plain"],
+            "ratio": best["project"] / best["plain"], "all_s": times,
+            "torch_threads": torch.get_num_threads()}
+
+
+def bench_loop(rounds: int) -> dict:
+    """The quick preset's loop for a few rounds (updates on): env steps/s, overall and collecting."""
+    import importlib.util
+    import os
+    import sys
+    import tempfile
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "recipes",
+                        "meta_sac.py")
+    spec = importlib.util.spec_from_file_location("meta_sac_recipe", path)
+    recipe = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = recipe  # dataclasses look their module up there
+    spec.loader.exec_module(recipe)
+    per_round = 2 * 4 * recipe.Config.steps_per_phase
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = recipe.parse(["--preset", "quick", "--total-frames", str(per_round * rounds),
+                            "--warmup-frames", str(per_round), "--logger", "none", "--runs-dir", tmp,
+                            "--run-name", "bench", "--eval-seeds", "0", "--eval-seconds", "0.2"])
+        out = recipe.main(cfg)
+    wall = out["results"]["wall_s"]
+    return {"rounds": rounds, "frames": out["frames"], "updates": out["updates"], "wall_s": wall,
+            "env_steps_per_s": out["frames"] / (wall["collect"] + wall["update"]),
+            "collect_steps_per_s": out["frames"] / wall["collect"],
+            "updates_per_s": out["updates"] / max(wall["update"], 1e-9)}

@@ -1,0 +1,2 @@
+"""Deployment: ONNX export (needs torch) and the torch-free 50 Hz deploy loop on onnxruntime.
+"""

@@ -1,0 +1,273 @@
+"""Compare methods over training seeds: Figs. 3, 4 and 6 and Table V of the paper.
+
+    python -m pipeline.compare --runs runs/A runs/B ... --out DIR
+    python -m pipeline.compare --train [--recipes meta_sac part_sac ...] [--seeds 0 1 2]
+        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] --out DIR
+
+Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
+``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
+every recipe at the preset for each seed, ``--parallel`` processes at a time, and
+skips a run whose ``results.json`` exists; a run killed before it finished resumes
+from its ``checkpoints/last.pt``, so a killed comparison loses only the work since
+each run's last checkpoint. Writes into DIR:
+
+* ``comparison.json``: per method, task, split and case, MELV and MERP over training
+  seeds (median, min, max, values); the runs behind each method; what is missing;
+* ``fig3_bars.png`` (medians, min-max bars), ``fig4_learning.png`` (episode return
+  over training, mean and min-max over seeds), ``fig6_boxes.png`` (MELV and MERP per
+  stuck joint over seeds and cases);
+* ``summary.md``: the headline table (mean over cells of the medians, with the seed
+  spread of single-run means) and MELV by stuck-joint type;
+* ``inference.md`` and ``comparison.json["inference"]``: one policy step per method on
+  this CPU (Table V), measured in this run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from pipeline.evaluation.figures import FIGURES, Comparison
+from pipeline.evaluation.methods import RECIPES, method_order  # noqa: F401  (RECIPES: the CLI's choices)
+from pipeline.world.errors import BadInput
+
+BASELINE = "Ref-Only"
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def project_relative(path: str) -> str:
+    """``path`` relative to the project root when it lies inside it (results carry no
+    machine's absolute paths), else as given."""
+    rel = os.path.relpath(os.path.abspath(path), ROOT)
+    return path if rel.startswith("..") else rel
+
+
+def load_run(path: str) -> dict:
+    files = {name: os.path.join(path, name) for name in ("config.json", "results.json")}
+    for name, file in files.items():
+        if not os.path.isfile(file):
+            raise BadInput(f"run {path} has no {name}; valid: a folder written by a recipe in recipes/")
+    try:
+        with open(files["config.json"]) as f:
+            config = json.load(f)
+        with open(files["results.json"]) as f:
+            results = json.load(f)
+    except ValueError as err:
+        raise BadInput(f"run {path}: unreadable JSON ({err})") from None
+    method = results.get("method") or config.get("method") or "Ref+MetaRL"
+    return {"path": path, "name": os.path.basename(os.path.normpath(path)), "config": config,
+            "results": results, "method": method}
+
+
+def _key(r: dict) -> tuple:
+    return r["split"], r["task"], r["case"]
+
+
+def aggregate(runs: list[dict]) -> dict:
+    """Per (method, split, task, case): the runs' values (each the mean over its eval seeds)."""
+    values: dict[tuple, dict[str, list]] = {}
+    by_method: dict[str, list[str]] = {}
+    # Ref-Only is deterministic and every run carries its rows: take them from a
+    # ref_only run if there is one, else from the first run, and only once.
+    own_baseline = any(run["method"] == BASELINE for run in runs)
+    baseline_from = None if own_baseline else runs[0]["name"]
+    for run in runs:
+        by_method.setdefault(run["method"], []).append(run["name"])
+        for r in run["results"]["records"]:
+            baseline_row = r["method"] == BASELINE and run["name"] == baseline_from
+            if r["method"] != run["method"] and not baseline_row:
+                continue
+            slot = values.setdefault((r["method"], *_key(r)), {"MELV": [], "MERP": [], "runs": []})
+            slot["MELV"].append(r["MELV"])
+            slot["MERP"].append(r["MERP"])
+            slot["runs"].append(run["name"])
+    if baseline_from is not None:
+        by_method.setdefault(BASELINE, [baseline_from])
+    records = []
+    for (method, split, task, case), v in values.items():
+        rec = {"method": method, "split": split, "task": task, "case": case, "seeds": len(v["MELV"]),
+               "runs": v["runs"]}
+        for m in ("MELV", "MERP"):
+            arr = np.asarray(v[m])
+            rec.update({m: float(np.median(arr)), f"{m}_min": float(arr.min()), f"{m}_max": float(arr.max()),
+                        f"{m}_values": [float(x) for x in arr]})
+        records.append(rec)
+    all_keys = {(r["split"], r["task"], r["case"]) for r in records}
+    missing = {}
+    for method in by_method:
+        have = {_key(r) for r in records if r["method"] == method}
+        gaps = sorted(all_keys - have)
+        if gaps:
+            missing[method] = [f"{s}/{t}/{c}" for s, t, c in gaps]
+    summary = {}
+    for method in by_method:
+        for split in sorted({r["split"] for r in records}):
+            sel = [r for r in records if r["method"] == method and r["split"] == split]
+            if sel:
+                summary.setdefault(method, {})[split] = {
+                    "MELV_mean_of_medians": float(np.mean([r["MELV"] for r in sel])),
+                    "MERP_mean_of_medians": float(np.mean([r["MERP"] for r in sel])),
+                    "cells": len(sel), **_per_run_means(sel)}
+    return {"methods": list(by_method), "runs": by_method, "records": records, "summary": summary,
+            "missing": missing}
+
+
+def _per_run_means(records: list[dict]) -> dict:
+    """Each run's mean over the cells (its seed-to-seed spread), for MELV and MERP."""
+    out = {}
+    for m in ("MELV", "MERP"):
+        per_run: dict[str, list[float]] = {}
+        for r in records:
+            for run, value in zip(r["runs"], r[f"{m}_values"]):
+                per_run.setdefault(run, []).append(value)
+        out[f"{m}_per_run"] = {run: float(np.mean(v)) for run, v in per_run.items()}
+    return out
+
+
+def summary_markdown(result: dict) -> str:
+    """The headline table: per method and split, the mean over cells of each cell's median,
+    and in brackets the lowest and highest single-run mean (seed spread); then MELV by the
+    stuck joint's type over all tasks."""
+    splits = [s for s in ("train", "test") if any(s in v for v in result["summary"].values())]
+    head = " | ".join(f"{s} {m}" for s in splits for m in ("MELV", "MERP"))
+    lines = [f"| method | runs | {head} |", "|---|---|" + "---|" * (2 * len(splits))]
+    order = method_order(result["summary"])
+    for method in order:
+        by_split = result["summary"][method]
+        cells = []
+        for split in splits:
+            v = by_split.get(split)
+            for m in ("MELV", "MERP"):
+                if v is None:
+                    cells.append("-")
+                    continue
+                runs = list(v[f"{m}_per_run"].values())
+                spread = f" [{min(runs):.3f}, {max(runs):.3f}]" if len(runs) > 1 else ""
+                cells.append(f"{v[f'{m}_mean_of_medians']:.3f}{spread}")
+        lines.append(f"| {method} | {len(result['runs'][method])} | {' | '.join(cells)} |")
+    lines += ["", "| method | hip-stuck MELV | knee-stuck MELV |", "|---|---|---|"]
+    for method in order:
+        by_type = [np.mean([r["MELV"] for r in result["records"] if r["method"] == method
+                            and r["task"].endswith(joint)] or [np.nan]) for joint in ("_hip", "_knee")]
+        lines.append(f"| {method} | {by_type[0]:.3f} | {by_type[1]:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
+    splits, cases = {}, {}
+    for run in runs:
+        for split, tasks in run["results"]["splits"].items():
+            splits.setdefault(split, [])
+            splits[split] += [t for t in tasks if t not in splits[split]]
+        cases.update(run["results"]["cases"])
+    return splits, cases
+
+
+def run_name(recipe: str, preset: str, seed: int) -> str:
+    """A comparison run's folder name; finished and resumable runs are found by it."""
+    return f"{recipe}__{preset}__seed{seed}"
+
+
+def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[str],
+                threads: int = 0) -> list[str]:
+    """The command that trains one recipe at one seed, with ``threads`` torch threads
+    (0: the recipe's default); resumes from the run's last checkpoint when an earlier,
+    killed attempt left one."""
+    name = run_name(recipe, preset, seed)
+    cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
+           "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
+    if recipe != "ref_only":
+        cmd += ["--logger", "csv"] + (["--torch-threads", str(threads)] if threads else [])
+        checkpoint = os.path.join(runs_dir, name, "checkpoints", "last.pt")
+        if os.path.isfile(checkpoint):
+            cmd += ["--resume", checkpoint]
+    return cmd
+
+
+def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: list[str]) -> list[str]:
+    """Run each recipe for each seed (skipping finished runs); returns the run folders.
+
+    Seed-major order: every method's first seed comes before any second seed, so a
+    comparison cut short still covers every method."""
+    jobs, dirs = [], []
+    # Share the cores: oversubscribed torch threads spin-wait (two 2-thread runs on 2
+    # cores went from 2.5 to 27 s per round).
+    threads = max(1, min(2, (os.cpu_count() or 1) // parallel)) if parallel > 1 else 0
+    for seed in seeds:
+        for recipe in recipes:
+            name = run_name(recipe, preset, seed)
+            dirs.append(os.path.join(runs_dir, name))
+            if os.path.isfile(os.path.join(runs_dir, name, "results.json")):
+                continue
+            jobs.append((name, job_command(recipe, seed, preset, runs_dir, extra, threads)))
+    os.makedirs(runs_dir, exist_ok=True)
+    running: list[tuple[str, subprocess.Popen, float]] = []
+    bar = tqdm(total=len(jobs), desc="comparison runs", unit="run", dynamic_ncols=True)
+    while jobs or running:
+        while jobs and len(running) < parallel:
+            name, cmd = jobs.pop(0)
+            log = open(os.path.join(runs_dir, f"{name}.log"), "a")  # a resumed run keeps its first log
+            running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT),
+                            time.time()))
+            bar.write(f"started {name}" + (" (resumed)" if "--resume" in cmd else ""))
+        time.sleep(2)
+        for item in list(running):
+            name, proc, start = item
+            if proc.poll() is not None:
+                running.remove(item)
+                status = "done" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
+                bar.write(f"{status} {name} in {(time.time() - start) / 60:.1f} min")
+                bar.update(1)
+    bar.close()
+    return [d for d in dirs if os.path.isfile(os.path.join(d, "results.json"))]
+
+
+def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dict:
+    from pipeline.evaluation.inference import inference_table
+
+    runs = [load_run(d) for d in run_dirs]
+    result = aggregate(runs)
+    splits, cases = _splits_and_cases(runs)
+    result.update({"splits": splits, "cases": cases, "run_dirs": [project_relative(d) for d in run_dirs]})
+    result["inference"] = inference_table(runs, calls=inference_calls)
+    os.makedirs(out, exist_ok=True)
+    for draw in FIGURES.values():
+        draw(Comparison(runs, result), out)
+    with open(os.path.join(out, "inference.md"), "w") as f:
+        f.write(inference_markdown(result["inference"]))
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write(summary_markdown(result))
+    tmp = os.path.join(out, "comparison.json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(result, f, indent=2)
+    os.replace(tmp, os.path.join(out, "comparison.json"))
+    return result
+
+
+def inference_markdown(table: dict) -> str:
+    lines = ["| method | median (ms) | 25th-75th percentile (ms) | what one step runs |", "|---|---|---|---|"]
+    for method, r in table.items():
+        if r["median_ms"] is None:
+            lines.append(f"| {method} | - | - | {r['step']} |")
+            continue
+        spread = f"{r['p25_ms']:.3f}-{r['p75_ms']:.3f}"
+        lines.append(f"| {method} | {r['median_ms']:.3f} | {spread} | {r['step']} |")
+    return "\n".join(lines) + "\n"
+
+
+def format_summary(result: dict) -> str:
+    lines = []
+    for method, splits in result["summary"].items():
+        seeds = len(result["runs"][method])
+        for split, v in splits.items():
+            lines.append(f"{method:16} {split:5} MELV {v['MELV_mean_of_medians']:.3f} "
+                         f"MERP {v['MERP_mean_of_medians']:.3f} ({v['cells']} cells, {seeds} runs)")
+    for method, gaps in result["missing"].items():
+        lines.append(f"MISSING for {method}: {', '.join(gaps)}")
+    return "\n".join(lines)

@@ -1,0 +1,104 @@
+"""Table V: one policy step per method on this CPU, measured in one run, eager torch, one thread.
+
+A step is what each method computes every 50 Hz step from the state it reads: the
+RAG and the actor (joint residual), the RAG's foot targets, the actor and IK
+(foothold), the actor alone (NoRef), the RAG alone (Ref-Only). Methods are
+interleaved round by round so that load on the shared machine hits all alike.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import torch
+
+from pipeline.world.command import compose_command, compose_foothold
+from pipeline.world.gait import ReferenceGait
+from pipeline.world.robots import make_robot
+
+TROT = (np.array([1.0, 0.0, 0.0, 1.0]), np.array([0.0, 1.0, 1.0, 0.0]))
+
+
+def _checkpoint(run: dict) -> str | None:
+    path = os.path.join(run["path"], "checkpoints", "last.pt")
+    return path if os.path.isfile(path) else None
+
+
+def _step_fn(run: dict):
+    from pipeline.learn.runspec import agent_from_checkpoint
+
+    config = run["config"]
+    robot = make_robot(config.get("robot", "a1"), config.get("urdf"))
+    gait = ReferenceGait(robot)
+    counter = [0]
+
+    def rag_update():
+        counter[0] += 1
+        gait.update(TROT[(counter[0] // 10) % 2])
+
+    ckpt = _checkpoint(run)
+    if ckpt is None:
+        if run["method"] != "Ref-Only":
+            return None, "not measured: the run has no checkpoints/last.pt"
+
+        def ref_only():
+            rag_update()
+            return gait.command()
+        return ref_only, "RAG"
+    agent, _, _ = agent_from_checkpoint(ckpt)
+    actor = agent.deterministic_actor().eval()
+    obs, z = torch.zeros(1, 37), torch.zeros(1, agent.config.latent_dim)
+    residual = config.get("residual", "joint")
+
+    def act():
+        with torch.inference_mode():
+            return actor(obs, z)[0].numpy()
+
+    bound = float(config["residual_bound"])
+    if residual == "standing":
+        return (lambda: compose_command(robot.standing_pose, act(), bound)), "actor"
+    if residual == "foothold":
+        def foothold():
+            rag_update()
+            return compose_foothold(gait.foot_targets(), act().reshape(4, 3), bound, robot)
+        return foothold, "RAG feet + actor + IK"
+
+    def joint():
+        rag_update()
+        return compose_command(gait.command(), act(), bound)
+    return joint, "RAG + actor"
+
+
+def inference_table(runs: list[dict], *, calls: int = 300, rounds: int = 5) -> dict:
+    first = {}
+    for run in runs:  # each method's first run, preferring one with a checkpoint
+        current = first.get(run["method"])
+        if current is None or (_checkpoint(run) and not _checkpoint(current)):
+            first[run["method"]] = run
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        built = {method: _step_fn(run) for method, run in first.items()}
+        fns = {m: f for m, f in built.items() if f[0] is not None}
+        samples = {m: [] for m in fns}
+        for fn, _ in fns.values():
+            for _ in range(30):
+                fn()
+        for _ in range(rounds):
+            for method, (fn, _) in fns.items():
+                for _ in range(calls):
+                    start = time.perf_counter()
+                    fn()
+                    samples[method].append(time.perf_counter() - start)
+    finally:
+        torch.set_num_threads(threads)
+    out = {m: {"median_ms": None, "p25_ms": None, "p75_ms": None, "calls": 0, "step": f[1],
+               "run": first[m]["name"]} for m, f in built.items() if f[0] is None}
+    for method, s in samples.items():
+        ms = 1e3 * np.asarray(s)
+        out[method] = {"median_ms": float(np.median(ms)), "p25_ms": float(np.percentile(ms, 25)),
+                       "p75_ms": float(np.percentile(ms, 75)), "calls": len(ms), "step": fns[method][1],
+                       "run": first[method]["name"]}
+    return out

@@ -1,0 +1,49 @@
+"""The method registry: every method a recipe trains (or Ref-Only), in the order of tables and plots.
+
+A new method is a recipe file in ``recipes/`` plus one ``METHODS`` entry; the comparison
+harness (``pipeline.compare``), its figures and its inference table read this registry,
+and a test fails when a recipe is missing from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Method:
+    recipe: str
+    """The file ``recipes/<recipe>.py`` and the run names' recipe part."""
+    label: str
+    """The name in results, tables and plots."""
+    residual: str
+    """What the action means: a key of ``pipeline.envs.stack.RESIDUALS``."""
+    loss: str | None
+    """A key of ``pipeline.learn.losses.LOSSES``; None for a method that does not learn."""
+    color: str
+    """Its colour in every comparison plot (a matplotlib colour)."""
+
+
+METHODS: tuple[Method, ...] = (
+    Method("ref_only", "Ref-Only", "joint", None, "C0"),
+    Method("meta_sac", "Ref+MetaRL", "joint", "meta_sac", "C1"),
+    Method("full_sac", "Ref+FullSAC", "joint", "meta_sac", "C2"),
+    Method("part_sac", "Ref+PartSAC", "joint", "meta_sac", "C3"),
+    Method("redq", "REDQ", "joint", "redq", "C4"),
+    Method("noref_meta_sac", "NoRef+MetaRL", "standing", "meta_sac", "C5"),
+    Method("foothold_meta_sac", "Foothold+MetaRL", "foothold", "meta_sac", "C6"),
+)
+BY_RECIPE = {m.recipe: m for m in METHODS}
+BY_LABEL = {m.label: m for m in METHODS}
+RECIPES = tuple(BY_RECIPE)
+
+
+def method_order(labels) -> list[str]:
+    """Labels in registry order; labels not in the registry follow, by name."""
+    order = [m.label for m in METHODS]
+    return sorted(set(labels), key=lambda m: (order.index(m) if m in order else len(order), m))
+
+
+def method_color(label: str, fallback_index: int = 0) -> str:
+    method = BY_LABEL.get(label)
+    return method.color if method else f"C{(len(METHODS) + fallback_index) % 10}"

@@ -1,0 +1,87 @@
+"""Per-task replay buffers B_i and context buffers C_i (Algorithm 1), on TorchRL storages."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers.samplers import RandomSampler
+
+from pipeline.world import keys
+
+# What a transition keeps: the critic's clean state, the actor's noisy one, the action
+# and what followed. Everything else the env publishes is dropped before storage.
+STORED_KEYS = (
+    keys.OBSERVATION, keys.OBSERVATION_ACTOR, keys.ACTION, keys.CONTEXT,
+    ("next", keys.OBSERVATION), ("next", keys.OBSERVATION_ACTOR), ("next", keys.REWARD),
+    ("next", "done"), ("next", "terminated"),
+)
+
+
+def context_vector(td: TensorDictBase) -> torch.Tensor:
+    """(s, a, r, s') on the actor's (noisy) observations: at deployment the encoder sees no other."""
+    return torch.cat([td[keys.OBSERVATION_ACTOR], td[keys.ACTION], td["next", keys.REWARD],
+                      td["next", keys.OBSERVATION_ACTOR]], -1)
+
+
+def transition_dim(obs_dim: int = keys.STATE_DIM, action_dim: int = 12) -> int:
+    return 2 * obs_dim + action_dim + 1
+
+
+def _buffer(capacity: int, batch_size: int) -> ReplayBuffer:
+    return ReplayBuffer(storage=LazyTensorStorage(capacity), sampler=RandomSampler(),
+                        batch_size=batch_size)
+
+
+class TaskBuffers:
+    """One replay buffer and one context buffer per task, kept apart."""
+
+    def __init__(self, num_tasks: int, *, capacity: int, context_capacity: int, batch_size: int,
+                 context_batch_size: int):
+        self.replay = [_buffer(capacity, batch_size) for _ in range(num_tasks)]
+        self.context = [_buffer(context_capacity, context_batch_size) for _ in range(num_tasks)]
+
+    def __len__(self) -> int:
+        return len(self.replay)
+
+    def extend(self, task: int, data: TensorDictBase, *, to_context: bool = True) -> None:
+        data = data.reshape(-1)
+        data.set(keys.CONTEXT, context_vector(data))
+        data = data.select(*STORED_KEYS)
+        self.replay[task].extend(data)
+        if to_context:
+            self.context[task].extend(data.select(keys.CONTEXT))
+
+    def start_round(self, task: int) -> None:
+        """Algorithm 1, line 4: task i's context buffer empties when its collection round starts."""
+        self.context[task].empty()
+
+    def ready(self, min_size: int) -> bool:
+        return all(len(b) >= min_size for b in self.replay) and all(len(c) > 0 for c in self.context)
+
+    def sample(self) -> tuple[TensorDictBase, torch.Tensor]:
+        """A stacked RL batch [tasks, B] and a context batch [tasks, C, transition_dim]."""
+        return torch.stack([b.sample() for b in self.replay]), self.sample_context()
+
+    def sample_context(self) -> torch.Tensor:
+        """A context batch per task [tasks, C, transition_dim], for z."""
+        return torch.stack([c.sample()[keys.CONTEXT] for c in self.context])
+
+    def state_dict(self) -> dict:
+        """Only the filled part of each storage and its write cursor: TorchRL's own state
+        dict holds the whole preallocated capacity (4 GB for four 1e6 buffers)."""
+        return {"replay": [_filled(b) for b in self.replay], "context": [_filled(c) for c in self.context]}
+
+    def load_state_dict(self, state: dict) -> None:
+        for buffers, saved in ((self.replay, state["replay"]), (self.context, state["context"])):
+            for b, s in zip(buffers, saved):
+                b.empty()
+                if s["data"] is not None:
+                    b.extend(s["data"])
+                b._writer._cursor = s["cursor"]
+
+
+def _filled(buffer: ReplayBuffer) -> dict:
+    n = len(buffer)
+    data = buffer.storage[:n].clone() if n else None
+    return {"data": data, "cursor": int(buffer._writer._cursor)}

@@ -1,0 +1,74 @@
+"""Checkpoints: what a run saves to resume exactly (parts, counters, curriculum, RNGs, history, time)."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import random
+
+import numpy as np
+import torch
+
+from pipeline.learn.logging import MetricLog, RunClock
+from pipeline.world.errors import BadInput
+
+CHECKPOINT_FORMAT = "motorstuck/meta-sac/1"
+
+
+class CheckpointError(BadInput):
+    """A checkpoint file is missing, truncated or not one of this project's."""
+
+
+def rng_state() -> dict:
+    return {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()}
+
+
+def set_rng_state(state: dict) -> None:
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])
+
+
+def snapshot(parts: dict, counters: dict, *, faults, log: MetricLog, timer: RunClock, **extra) -> dict:
+    """A checkpoint's payload: each part's ``state_dict`` (agent, loss, optimizer, buffers),
+    the counters, the curriculum and its RNG, the global RNGs, the metric history and the
+    time spent so far."""
+    return {**{k: part.state_dict() for k, part in parts.items()}, **counters, **extra,
+            "fault_rng": faults.rng.bit_generator.state, "level": faults.level, "rng": rng_state(),
+            "history": dict(log.history), "timer": dict(timer.totals)}
+
+
+def restore(state: dict, parts: dict, *, faults, log: MetricLog, timer: RunClock) -> tuple[int, int, int]:
+    """Load a ``snapshot`` into the parts; returns (frames, rounds, updates). Checkpoints
+    written before the timer was saved restart the time totals from zero."""
+    for k, part in parts.items():
+        part.load_state_dict(state[k])
+    faults.rng.bit_generator.state = state["fault_rng"]
+    set_rng_state(state["rng"])
+    log.history.update({k: list(v) for k, v in state["history"].items()})
+    timer.restored.update(state.get("timer", {}))
+    return state["frames"], state["rounds"], state["updates"]
+
+
+def save_checkpoint(path: str, payload: dict) -> None:
+    """Atomic: a run killed while saving leaves the previous checkpoint intact."""
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    tmp = path + ".tmp"
+    torch.save({"format": CHECKPOINT_FORMAT, **payload}, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str) -> dict:
+    """Load a checkpoint, or raise ``CheckpointError`` with one clear line when it is unusable."""
+    if not os.path.isfile(path):
+        raise CheckpointError(f"checkpoint not found: {path}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=False)
+    except (EOFError, RuntimeError, pickle.UnpicklingError, ValueError, OSError, AttributeError,
+            ImportError, IndexError, KeyError):
+        raise CheckpointError(f"checkpoint {path} is truncated or not a torch checkpoint") from None
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise CheckpointError(f"checkpoint {path} is not a meta-SAC checkpoint of this project "
+                       f"(format {found!r}, expected {CHECKPOINT_FORMAT!r})")
+    return payload

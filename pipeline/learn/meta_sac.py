@@ -1,0 +1,161 @@
+"""The meta-SAC loss of eqs. (2)-(7) and (17), composed from TorchRL's ``SACLoss``.
+
+Where TorchRL's defaults differ from the paper, and what this module does:
+
+* Batch split across Q nets. ``SACLoss`` (v1, with a value net) trains each Q net
+  on half the batch. The paper regresses both on the whole batch, so
+  ``qvalue_v1_loss`` is overridden: the target V is computed once and both Q nets
+  (one vmapped call) regress on every sample. (Passing the batch twice,
+  ``torch.cat([b, b])``, gives the same loss but evaluates the target V twice: it
+  cost 16 % of an update.)
+* Loss function. TorchRL defaults to smooth-L1; the paper's eqs. (3) and (5) are
+  squared errors: ``loss_function="l2"``. Eq. (3)'s printed ``min`` inside the
+  square is read as the usual per-network regression.
+* Alpha. TorchRL learns alpha towards a target entropy; the paper names alpha a
+  "regularization coefficient" without a value. We keep TorchRL's learned alpha
+  (``fixed_alpha=False``) but rescale its usual target, -dim(A) for actions in
+  [-1, 1], to the residual's bound b: dim(A) (log b - 1). With b = 0.3 that is
+  about 0.03 rad of exploration noise per joint; the unscaled target asks for
+  about 0.1 rad, and in our first quick runs the reward per step then fell from
+  +0.4 (the RAG alone) to -0.7 and stayed there.
+* Target vs online Q in the V target (eq. 5). TorchRL's ``value_loss`` uses the
+  target Q params; with ``delay_qvalue=False`` those are the online Q params,
+  detached, which is eq. (5). The Q target uses the Polyak-averaged target V
+  (eq. 4), updated by ``SoftUpdate``.
+* Gradient routing. The encoder learns from the critic loss and beta KL (eq. 2):
+  the Q loss reads ``z`` with its graph, while the actor and V losses (eqs. 5, 7)
+  read ``z`` detached. The recognizer (eq. 17) reads ``z`` detached too, as the
+  paper trains it on "the context encoder, which has been previously trained",
+  unless ``recognizer_trains_encoder``: then eq. (17)'s gradient also reaches the
+  encoder (a deviation; see the README's paper decisions for why).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import nn
+from torchrl.objectives import SACLoss, SoftUpdate
+from torchrl.objectives.sac import compute_rsample_log_prob
+from torchrl.objectives.utils import distance_loss
+
+from modules.context_encoder import kl_to_standard_normal
+from pipeline.world import keys
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+
+
+class _PaperSACLoss(SACLoss):
+    gamma = 0.99
+
+    def qvalue_v1_loss(self, tensordict: TensorDictBase):
+        # The TD(0) target of eq. (4) by hand: TorchRL's value estimator runs V on s
+        # and s' (it is built for advantages), twice the work where only V_target(s') counts.
+        nxt = tensordict.get("next")
+        with torch.no_grad(), self.target_value_network_params.to_module(
+                self.value_network, preserve_module_state=False):
+            v_next = self.value_network(nxt.select(*self.value_network.in_keys).copy())
+        v_next = v_next.get(self.tensor_keys.value).squeeze(-1)
+        done = nxt.get(self.tensor_keys.terminated).squeeze(-1)
+        target = nxt.get(self.tensor_keys.reward).squeeze(-1) + self.gamma * (~done) * v_next
+        td_q = tensordict.select(*self.qvalue_network.in_keys, strict=False)
+        td_q = self._vmap_qnetworkN0(td_q, self.qvalue_network_params)  # [num_q, B]: both on all of B
+        pred = td_q.get(self.tensor_keys.state_action_value).squeeze(-1)
+        loss = distance_loss(pred, target.expand_as(pred), loss_function=self.loss_function).mean()
+        return loss, {"td_error": (pred - target).pow(2).detach()}
+
+    def value_loss(self, tensordict: TensorDictBase):
+        # TorchRL keeps only V's inputs here, but our actor reads its own (noisy)
+        # observation, so the actor's inputs are kept too. Otherwise as in TorchRL.
+        in_keys = list(dict.fromkeys([*self.value_network.in_keys, *self.actor_network.in_keys]))
+        td = tensordict.select(*in_keys, strict=False).detach()
+        with self.value_network_params.to_module(self.value_network, preserve_module_state=False):
+            self.value_network(td)
+        pred = td.get(self.tensor_keys.value).squeeze(-1)
+        with self.target_actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            dist = self.actor_network.get_dist(td)
+        action, log_p = compute_rsample_log_prob(dist)
+        td.set(self.tensor_keys.action, action, inplace=False)
+        td = self._vmap_qnetworkN0(td, self.target_qvalue_network_params)
+        min_q = td.get(self.tensor_keys.state_action_value).squeeze(-1).min(0)[0]
+        target = (min_q - self._alpha * log_p).detach()
+        return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
+
+
+class MetaSACLoss(nn.Module):
+    """All meta-SAC losses for one stacked batch of tasks.
+
+    ``forward(batch [T, B], context [T, C, D], legs [T])`` returns a TensorDict of
+    ``loss_qvalue``, ``loss_actor``, ``loss_value``, ``loss_alpha``, ``loss_kl``
+    (beta-weighted), ``loss_recognizer`` and diagnostics; their sum is the
+    objective, and each parameter group only receives its own gradients.
+    """
+
+    def __init__(self, *, actor, qvalue, value, encoder, recognizer, gamma: float = 0.99,
+                 kl_weight: float = 0.1, alpha_init: float = 1.0, fixed_alpha: bool = False,
+                 action_dim: int = 12,
+                 action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
+                 recognizer_trains_encoder: bool = False, use_context: bool = True):
+        super().__init__()
+        self.encoder, self.recognizer = encoder, recognizer
+        self.recognizer_trains_encoder = recognizer_trains_encoder
+        self.use_context = use_context  # False: plain SAC (z = 0; no encoder, KL or recognizer)
+        self.kl_weight, self.reward_scale = kl_weight, reward_scale
+        self.sac = _PaperSACLoss(actor_network=actor, qvalue_network=qvalue, value_network=value,
+                                 num_qvalue_nets=2, loss_function="l2", alpha_init=alpha_init,
+                                 fixed_alpha=fixed_alpha,
+                                 target_entropy=action_dim * (math.log(action_bound) - 1.0),
+                                 delay_actor=False, delay_qvalue=False, delay_value=True,
+                                 deactivate_vmap=True)
+        self.sac.gamma = gamma
+        _ = self.sac.target_entropy  # registered lazily by TorchRL; now, so checkpoints load strictly
+
+    def target_updater(self, tau: float) -> SoftUpdate:
+        return SoftUpdate(self.sac, tau=tau)
+
+    def infer(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Posterior (loc, var) of z for each task's context."""
+        return self.encoder(context)
+
+    def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor) -> TensorDict:
+        tasks, size = batch.shape[:2]
+        if self.use_context:
+            loc, var = self.infer(context)
+            z = loc + var.sqrt() * torch.randn_like(loc)  # reparameterised sample, one per task
+            kl = kl_to_standard_normal(loc, var).mean()
+        else:
+            z, kl = torch.zeros(tasks, self.encoder.latent_dim), torch.zeros(())
+        z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
+
+        flat = batch.reshape(-1).clone(False)
+        reward = flat.get(("next", keys.REWARD)) * self.reward_scale
+        flat.set(("next", keys.REWARD), reward)
+        detached = flat.clone(False)
+        for td, value in ((flat, z_rows), (detached, z_rows.detach())):
+            td.set(keys.Z, value)
+            td.set(("next", keys.Z), z_rows.detach())
+
+        loss_q, _ = self.sac.qvalue_v1_loss(flat)
+        loss_actor, meta = self.sac.actor_loss(detached)
+        loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
+        loss_value, _ = self.sac.value_loss(detached)
+        logits = self.recognizer(z if self.recognizer_trains_encoder else z.detach())
+        loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
+        return TensorDict({
+            "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,
+            "loss_alpha": loss_alpha, "loss_kl": self.kl_weight * kl, "loss_recognizer": loss_recog,
+            "kl": kl.detach(), "alpha": self.sac._alpha.detach(),
+            "entropy": -meta["log_prob"].mean().detach(),
+            "recognizer_accuracy": (logits.argmax(-1) == legs).float().mean(),
+        }, batch_size=[])
+
+
+LOSS_KEYS = ("loss_qvalue", "loss_actor", "loss_value", "loss_alpha", "loss_kl", "loss_recognizer")
+
+
+def total_loss(losses: TensorDict, *, actor: bool = True) -> torch.Tensor:
+    """The objective (the loss terms present); ``actor=False`` leaves the actor and alpha
+    out (critic warm-up)."""
+    skip = () if actor else ("loss_actor", "loss_alpha")
+    return sum(losses[k] for k in LOSS_KEYS if k not in skip and k in losses.keys())

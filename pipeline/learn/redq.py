@@ -1,0 +1,82 @@
+"""REDQ (Chen et al. 2021) on the same batches as meta-SAC, from TorchRL's ``REDQLoss``.
+
+An ensemble of Q nets (10), a random subset of 2 in each target, no value net, no
+encoder: z is held at 0 so the actor and Q modules are the meta-SAC ones. Where
+TorchRL's defaults differ from what the comparison needs:
+
+* ``min_alpha`` defaults to 0.1; the learned alpha starts at the recipe's
+  ``alpha_init`` (1e-3), below that floor, so the floor is lowered to 1e-6.
+  (With alpha 0.1 the entropy bonus grew the exploration noise until the robots
+  fell, see the README's tried-changes table.)
+* Loss function: L2, as for meta-SAC (TorchRL defaults to smooth-L1).
+* Target entropy: the same bound-scaled target as meta-SAC, dim(A) (log b - 1).
+* Asymmetric inputs: ``REDQLoss.forward`` keeps only the actor's in_keys before it
+  evaluates Q, so the clean ``observation`` the critics read would be dropped. The
+  actor is wrapped to list it as an input it ignores (same core and parameters).
+* Gradient steps per round are the recipe's, as for every method: REDQ's high
+  update-to-data ratio (20) is not used, so all methods get the same compute.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torchrl.modules import ProbabilisticActor, TanhNormal
+from torchrl.objectives import REDQLoss, SoftUpdate
+
+from pipeline.world import keys
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+
+
+class _IgnoresCriticObservation(nn.Module):
+    def __init__(self, core: nn.Module):
+        super().__init__()
+        self.core = core
+
+    def forward(self, observation_actor, z, observation):
+        return self.core(observation_actor, z)
+
+
+def _actor_listing_critic_inputs(actor: ProbabilisticActor, bound: float) -> ProbabilisticActor:
+    core = actor.module[0].module  # the ActorCore of modules.actor.make_actor
+    module = TensorDictModule(_IgnoresCriticObservation(core), in_keys=[*actor.module[0].in_keys,
+                              keys.OBSERVATION], out_keys=list(actor.module[0].out_keys))
+    return ProbabilisticActor(module, in_keys=["loc", "scale"], out_keys=[keys.ACTION],
+                              distribution_class=TanhNormal,
+                              distribution_kwargs={"low": -bound, "high": bound}, return_log_prob=False,
+                              default_interaction_type="random")
+
+
+class REDQAgentLoss(nn.Module):
+    """``forward(batch [T, B], context, legs)`` -> ``loss_qvalue``, ``loss_actor``, ``loss_alpha``."""
+
+    def __init__(self, *, actor, qvalue, latent_dim: int, gamma: float = 0.99, alpha_init: float = 1e-3,
+                 fixed_alpha: bool = False, action_dim: int = 12,
+                 action_bound: float = DEFAULT_RESIDUAL_BOUND,
+                 reward_scale: float = 1.0, num_qvalue_nets: int = 10, sub_sample_len: int = 2):
+        super().__init__()
+        self.latent_dim, self.reward_scale = latent_dim, reward_scale
+        actor = _actor_listing_critic_inputs(actor, action_bound)
+        self.redq = REDQLoss(actor_network=actor, qvalue_network=qvalue, num_qvalue_nets=num_qvalue_nets,
+                             sub_sample_len=sub_sample_len, loss_function="l2", alpha_init=alpha_init,
+                             min_alpha=1e-6, max_alpha=10.0, fixed_alpha=fixed_alpha,
+                             target_entropy=action_dim * (math.log(action_bound) - 1.0))
+        self.redq.make_value_estimator(gamma=gamma)
+
+    def target_updater(self, tau: float) -> SoftUpdate:
+        return SoftUpdate(self.redq, tau=tau)
+
+    def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor) -> TensorDict:
+        flat = batch.reshape(-1).clone(False)
+        flat.set(("next", keys.REWARD), flat.get(("next", keys.REWARD)) * self.reward_scale)
+        z = torch.zeros(flat.shape[0], self.latent_dim)
+        flat.set(keys.Z, z)
+        flat.set(("next", keys.Z), z)
+        out = self.redq(flat)
+        return TensorDict({"loss_qvalue": out["loss_qvalue"], "loss_actor": out["loss_actor"],
+                           "loss_alpha": out["loss_alpha"], "alpha": out["alpha"],
+                           "entropy": out["entropy"]}, batch_size=[])

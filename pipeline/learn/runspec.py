@@ -1,0 +1,77 @@
+"""What a run's saved config (a plain dict) means: agent, robot, tasks, evaluation settings.
+
+Recipes own their config dataclass; checkpoints store it as a dict, so evaluation and
+rollouts rebuild a run from the dict alone and never import a recipe.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.checkpoint import load_checkpoint
+from pipeline.learn.validation import TASK_SETS, ConfigError
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN
+from pipeline.world.robots import make_robot
+from pipeline.world.sim import SimConfig
+
+
+def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:
+    """Forward: train on the FL/FR hips and knees, test on HL/HR. Diagonal: all 12 joints."""
+    if experiment == "forward":
+        return {"train": FORWARD_TRAIN, "test": FORWARD_TEST}
+    if experiment == "diagonal":
+        return {"train": DIAGONAL_TASKS}
+    raise ConfigError(f"unknown experiment {experiment!r}; valid choices: {', '.join(TASK_SETS)}")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """The parts of a run's config that evaluation needs."""
+
+    config: dict
+
+    def splits(self) -> dict[str, tuple[str, ...]]:
+        return task_splits(self.config["experiment"])
+
+    @property
+    def adapt_steps(self) -> int:
+        return int(self.config["adapt_steps"])
+
+    @property
+    def command_ramp(self) -> bool:
+        """Whether the run trained with the command ramped over the substeps (old runs: held)."""
+        return bool(self.config.get("command_ramp", False))
+
+    def eval_env_config(self) -> EnvConfig:
+        c = self.config
+        heading = math.pi / 4 if c["experiment"] == "diagonal" else 0.0
+        sim = SimConfig(terrain=c.get("terrain", "flat"), command_ramp=self.command_ramp)
+        return EnvConfig(sim=sim,
+                         episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
+
+    def method_kwargs(self) -> dict:
+        """How ``pipeline.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
+        c = self.config
+        return {"adapt_steps": self.adapt_steps, "method": c.get("method", "Ref+MetaRL"),
+                "use_context": bool(c.get("use_context", True)), "residual": c.get("residual", "joint"),
+                "residual_bound": float(c.get("residual_bound", DEFAULT_RESIDUAL_BOUND))}
+
+    def agent_config(self) -> AgentConfig:
+        names = {f.name for f in fields(AgentConfig)}
+        values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in self.config.items() if k in names}
+        return AgentConfig(**values)
+
+
+def agent_from_checkpoint(path: str, urdf: str | None = None):
+    """(agent with the checkpoint's weights, robot spec, RunSpec); ``CheckpointError`` on a bad file."""
+    payload = load_checkpoint(path)
+    spec = RunSpec(payload["config"])
+    robot = make_robot(spec.config["robot"], urdf or spec.config.get("urdf"))
+    agent = Agent(spec.agent_config())
+    agent.load_state_dict(payload["agent"])
+    agent.eval()
+    return agent, robot, spec

@@ -1,0 +1,108 @@
+"""Checks of a recipe's config before anything runs or is written: choices, ranges, combinations.
+
+Every numeric field of every recipe's config has a rule in ``NUMERIC_RULES`` (a test
+fails when a recipe adds one without a rule), so ``--total-frames -5`` or
+``--residual-bound 0`` stop at once with one line naming the field and its valid range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import get_args, get_origin, get_type_hints
+
+from pipeline.world.errors import BadInput
+from pipeline.world.robots import make_robot
+
+TASK_SETS = ("forward", "diagonal")
+LOGGERS = ("wandb", "csv", "none")
+
+
+class ConfigError(BadInput):
+    """A recipe config field has a value outside its valid range or choices."""
+
+
+# (low, low_inclusive, high, high_inclusive); None: unbounded on that side.
+POSITIVE = (0, False, None, False)
+NON_NEGATIVE = (0, True, None, False)
+UNIT = (0, False, 1, True)
+NUMERIC_RULES: dict[str, tuple] = {
+    "seed": NON_NEGATIVE, "num_robots": POSITIVE, "speed": POSITIVE, "episode_seconds": POSITIVE,
+    "eval_seconds": POSITIVE, "total_frames": POSITIVE, "steps_per_phase": POSITIVE,
+    "updates_per_round": POSITIVE, "warmup_frames": NON_NEGATIVE, "actor_warmup_updates": NON_NEGATIVE,
+    "batch_size": POSITIVE, "context_batch_size": POSITIVE, "buffer_size": POSITIVE,
+    "context_capacity": POSITIVE, "lr": POSITIVE, "actor_lr": POSITIVE, "gamma": UNIT, "tau": UNIT,
+    "kl_weight": NON_NEGATIVE, "reward_scale": POSITIVE, "alpha_init": POSITIVE, "latent_dim": POSITIVE,
+    "encoder_hidden": POSITIVE, "recognizer_hidden": POSITIVE, "actor_hidden": POSITIVE,
+    "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
+    "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
+}
+"""Field name -> valid range; tuple fields (hidden sizes, seeds) apply it to each element."""
+
+
+def numeric_fields(config_class: type) -> list[str]:
+    """The fields of a config dataclass that hold numbers (or tuples of numbers); bools excluded."""
+    hints = get_type_hints(config_class)
+    out = []
+    for f in dataclasses.fields(config_class):
+        t = hints[f.name]
+        inner = get_args(t)[0] if get_origin(t) is tuple else t
+        if inner in (int, float):
+            out.append(f.name)
+    return out
+
+
+def _describe(rule: tuple) -> str:
+    lo, lo_in, hi, hi_in = rule
+    parts = []
+    if lo is not None:
+        parts.append(f"{'at least' if lo_in else 'more than'} {lo}")
+    if hi is not None:
+        parts.append(f"{'at most' if hi_in else 'less than'} {hi}")
+    return ", ".join(parts)
+
+
+def check_range(name: str, value, rule: tuple) -> None:
+    lo, lo_in, hi, hi_in = rule
+    values = value if isinstance(value, tuple | list) else (value,)
+    for v in values:
+        bad = not math.isfinite(v) or (lo is not None and (v < lo or (v == lo and not lo_in))) or (
+            hi is not None and (v > hi or (v == hi and not hi_in)))
+        if bad:
+            raise ConfigError(f"{name} {value!r} is out of range; valid: {_describe(rule)}")
+    if isinstance(value, tuple | list) and not value:
+        raise ConfigError(f"{name} is empty; valid: one or more values, each {_describe(rule)}")
+
+
+def check_numbers(cfg) -> None:
+    """``ConfigError`` for the first numeric field outside its rule (or without one)."""
+    for name in numeric_fields(type(cfg)):
+        if name not in NUMERIC_RULES:
+            raise ConfigError(f"config field {name} has no range rule in pipeline.learn.validation")
+        check_range(name.replace("_", "-"), getattr(cfg, name), NUMERIC_RULES[name])
+
+
+def check_choices(cfg, choices: dict[str, tuple[str, ...]]) -> None:
+    """``ConfigError`` naming the first field of ``cfg`` whose value is not among its choices."""
+    for field, valid in choices.items():
+        if hasattr(cfg, field) and getattr(cfg, field) not in valid:
+            raise ConfigError(f"unknown {field} {getattr(cfg, field)!r}; valid choices: {', '.join(valid)}")
+
+
+def validate_config(cfg) -> None:
+    """``ConfigError`` with one line for the first bad field of a recipe's config."""
+    # Imported here: evaluation and rollouts read configs without loading the loss modules.
+    from pipeline.envs.stack import RESIDUALS
+    from pipeline.learn.losses import LOSSES
+
+    check_numbers(cfg)
+    check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
+                        "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
+                        "logger": LOGGERS, "prior_reference": ("safe", "FL")})
+    if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
+        raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
+    prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"
+    if prior_fl and (cfg.residual == "standing" or not cfg.use_context):
+        raise ConfigError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "
+                          "safe with --residual standing or --no-use-context")
+    make_robot(cfg.robot, cfg.urdf)

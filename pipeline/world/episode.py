@@ -1,0 +1,63 @@
+"""One episode's arrays and metrics; torch-free.
+
+``pipeline.rollout`` (TorchRL env) and ``pipeline.deploy`` (onnxruntime) both end here,
+so their ``rollout.npz`` and ``metrics.json`` have the same keys and meaning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.world import keys
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import Fault
+from pipeline.world.rewards import episode_metrics
+
+STEP_ARRAYS = {
+    "base_pos": keys.BASE_POS, "base_rpy": keys.BASE_RPY, "base_lin_vel": keys.BASE_LIN_VEL,
+    "base_ang_vel": keys.BASE_ANG_VEL, "q": keys.JOINT_POS, "dq": keys.JOINT_VEL,
+    "q_cmd": keys.Q_CMD, "foot_contact": keys.FOOT_CONTACT, "reward_terms": keys.REWARD_TERMS,
+}
+"""``rollout.npz`` name -> the state key it records after each control step."""
+
+
+def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: Fault,
+                   config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
+    """``rollout.npz`` arrays and ``metrics.json`` entries of one episode.
+
+    ``arrays`` holds, per control step, the ``STEP_ARRAYS`` names plus ``q_ref`` (the RAG's
+    command for that step), ``reward``, ``done``, ``terminated`` and ``sim_unstable``.
+    """
+    steps = len(arrays["reward"])
+    dt = config.sim.control_dt
+    data = {"t": dt * np.arange(1, steps + 1)}
+    data.update({name: np.asarray(arrays[name]) for name in (*STEP_ARRAYS, "q_ref", "reward")})
+    data["target_vel"] = np.tile(config.target_vel.astype(np.float32), (steps, 1))
+    data["done"] = np.asarray(arrays["done"], dtype=bool)
+    metrics = episode_metrics(data["reward_terms"], config.max_steps)
+    stuck = fault.stuck_mask
+    stuck_err = np.abs(data["q"][:, stuck] - fault.angle_vector[stuck]).max() if stuck.any() else 0.0
+    metrics.update({
+        "return": float(data["reward"].sum()),
+        "steps": int(steps),
+        "nominal_steps": config.max_steps,
+        "fell": bool(arrays["terminated"][-1]),
+        "sim_unstable": bool(np.any(arrays["sim_unstable"])),
+        "distance": [float(v) for v in data["base_pos"][-1, :2] - start_pos[:2]],
+        "max_abs_roll": float(np.abs(data["base_rpy"][:, 0]).max()),
+        "max_abs_pitch": float(np.abs(data["base_rpy"][:, 1]).max()),
+        "contact_correlation": contact_correlation(data["foot_contact"]),
+        "stuck_max_error": float(stuck_err),
+    })
+    return data, metrics
+
+
+def contact_correlation(contact: np.ndarray) -> dict[str, float]:
+    """Pearson correlation of foot contacts: trot pairs near +1, the others near -1."""
+    def corr(a: int, b: int) -> float:
+        x, y = contact[:, a], contact[:, b]
+        if x.std() == 0 or y.std() == 0:
+            return 0.0
+        return float(np.corrcoef(x, y)[0, 1])
+
+    return {"FL_HR": corr(0, 3), "FR_HL": corr(1, 2), "FL_FR": corr(0, 1)}

@@ -1,0 +1,10 @@
+"""The one exception family for input a user gave: a flag, a config field, a file.
+
+Library code raises ``BadInput`` (or a subclass) with a message that names the problem
+and the valid choices; the command-line layer (``pipeline.cli``) turns it into one
+``error:`` line and exit code 2. Anything else is a bug and keeps its traceback.
+"""
+
+
+class BadInput(ValueError):
+    """Input that cannot be used; the message names the problem and the valid choices."""

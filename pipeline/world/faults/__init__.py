@@ -1,0 +1,40 @@
+"""Faults: what is wrong with which joint. One file per fault kind plus one line in ``registry.py``.
+
+Kinds: ``stuck`` (locked at an angle, the paper's fault), ``free`` (no motor torque),
+``weak`` (torque limit cut to a fraction). Also the task sets, the curriculum of
+Table IV, Fig. 3's cases and the reference-leg rule.
+"""
+
+from pipeline.world.faults.base import Actuation, FaultError, FaultKind
+from pipeline.world.faults.fault import (
+    MAX_STUCK,
+    STUCK,
+    Fault,
+    check_joint,
+    make_fault,
+    parse_faults,
+    parse_stuck,
+)
+from pipeline.world.faults.registry import FAULT_KINDS, KIND_CODES
+from pipeline.world.faults.tasks import (
+    CASES,
+    CURRICULUM,
+    DIAGONAL_TASKS,
+    FORWARD_TASKS,
+    FORWARD_TEST,
+    FORWARD_TRAIN,
+    NUM_LEVELS,
+    case_fault,
+    curriculum_range,
+    joint_kind,
+    level_for_progress,
+    reference_leg_avoiding,
+    sample_angle,
+    uninjured_reference_leg,
+)
+
+__all__ = ["CASES", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS", "FORWARD_TEST",
+           "FORWARD_TRAIN", "KIND_CODES", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault",
+           "FaultError", "FaultKind", "case_fault", "check_joint", "curriculum_range", "joint_kind",
+           "level_for_progress", "make_fault", "parse_faults", "parse_stuck", "reference_leg_avoiding",
+           "sample_angle", "uninjured_reference_leg"]

@@ -1,0 +1,75 @@
+"""What a fault kind is: how it changes a joint's motor (``Actuation``) and how its value is read."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.world.errors import BadInput
+from pipeline.world.robots import RobotSpec
+
+
+class FaultError(BadInput):
+    """A fault description is invalid; the message names the valid choices."""
+
+
+@dataclass
+class Actuation:
+    """How each of the 12 motors acts during an episode; the faults set it at reset."""
+
+    start_q: np.ndarray
+    """The pose the joints are reset to (paper convention, rad)."""
+    driven: np.ndarray
+    """Joints whose PD torque is applied."""
+    locked: np.ndarray
+    """Joints held at ``start_q`` by a stiff position motor; they ignore their command."""
+    torque_limit: np.ndarray
+    """Per joint, N m."""
+
+    @classmethod
+    def healthy(cls, robot: RobotSpec) -> Actuation:
+        n = len(robot.torque_limit)
+        return cls(start_q=np.array(robot.standing_pose, dtype=np.float64),
+                   driven=np.ones(n, dtype=bool), locked=np.zeros(n, dtype=bool),
+                   torque_limit=np.array(robot.torque_limit, dtype=np.float64))
+
+
+class FaultKind:
+    """One way a joint's motor fails. A new kind is a subclass in its own file plus a
+    ``FAULT_KINDS`` entry; the sim, the env, ``FaultInjection``, the gymnasium env and
+    the CLIs read the registry."""
+
+    name: str = ""
+    value_help: str = ""
+    """What the value means, e.g. "angle (rad)"; empty for a kind without a value."""
+
+    def parse_value(self, joint: str, text: str | None) -> float:
+        """The kind's value from its text (``None`` when the spec gave none)."""
+        if text is not None:
+            raise FaultError(f"fault kind {self.name!r} takes no value, got {text!r} for {joint}; "
+                             f"valid: {joint}={self.name}")
+        return 0.0
+
+    def check(self, joint: str, value: float, robot: RobotSpec | None) -> None:
+        """``FaultError`` when ``value`` is not valid for ``joint`` (on ``robot`` when given)."""
+
+    def apply(self, actuation: Actuation, index: int, value: float) -> None:
+        raise NotImplementedError
+
+    def spec(self, joint: str, value: float) -> str:
+        """The text that ``parse_faults`` reads back into this fault."""
+        return f"{joint}={self.name}" if not self.value_help else f"{joint}={self.name}:{value:g}"
+
+
+def finite_number(text: str | None, what: str, joint: str, example: str) -> float:
+    if text is None:
+        raise FaultError(f"{what} for {joint} is missing; valid: e.g. {example}")
+    try:
+        value = float(text)
+    except ValueError:
+        raise FaultError(f"{what} {text!r} for {joint} is not a number") from None
+    if not math.isfinite(value):
+        raise FaultError(f"{what} {text!r} for {joint} is not a finite number")
+    return value

@@ -1,0 +1,68 @@
+"""TensorDict key names, in one place. Code reads entries by these names only."""
+
+BASE_LIN_VEL = "base_lin_vel"
+BASE_RPY = "base_rpy"
+BASE_ANG_VEL = "base_ang_vel"
+JOINT_POS = "joint_pos"
+JOINT_VEL = "joint_vel"
+FOOT_CONTACT = "foot_contact"
+
+# The 37-dim state of section III-C: its parts and their sizes, in concatenation order.
+STATE_LAYOUT = (
+    (BASE_LIN_VEL, 3),
+    (BASE_RPY, 3),
+    (BASE_ANG_VEL, 3),
+    (JOINT_POS, 12),
+    (JOINT_VEL, 12),
+    (FOOT_CONTACT, 4),
+)
+STATE_DIM = sum(n for _, n in STATE_LAYOUT)
+
+OBSERVATION = "observation"
+"""The clean 37-dim state (the critic's input)."""
+OBSERVATION_ACTOR = "observation_actor"
+"""The noisy copy for the actor (asymmetric noise, Table III)."""
+
+ACTION = "action"
+REWARD = "reward"
+REWARD_TERMS = "reward_terms"
+"""The six unweighted terms r1..r6 of Table I."""
+REWARD_TERM_NAMES = ("base_velocity", "base_posture", "feet_velocity", "energy",
+                     "body_contact", "feet_contact")
+
+Q_REF = "q_ref"
+"""The RAG's reference joint command a' (paper convention)."""
+Q_CMD = "q_cmd"
+"""The joint command q* the PD controllers received."""
+TARGET_VEL = "target_vel"
+BASE_POS = "base_pos"
+UNSTABLE = "sim_unstable"
+"""True when the simulation blew up (NaN or huge velocities) and the episode was cut."""
+
+
+DONE = "done"
+TERMINATED = "terminated"
+TRUNCATED = "truncated"
+NEXT = "next"
+
+TASK_ID = "task_id"
+"""Index of the robot's task in ``FaultInjection``'s task list (-1 for a fixed fault)."""
+FAULT_KIND = "fault_kind"
+"""Per joint, the index of its fault kind in ``pipeline.world.faults.FAULT_KINDS`` (0: healthy)."""
+FAULT_VALUE = "fault_value"
+"""Per joint, its fault kind's parameter (a stuck angle in rad, a weak motor's torque fraction)."""
+
+# Policy and learner entries.
+Z = "z"
+"""The task latent the actor, Q and V read."""
+Z_LOC = "z_loc"
+Z_VAR = "z_var"
+CONTEXT = "context"
+"""One transition (s, a, r, s') as a flat vector, the context encoder's input."""
+LOC = "loc"
+SCALE = "scale"
+"""The actor's pre-tanh Gaussian."""
+LEG_LOGITS = "leg_logits"
+STATE_ACTION_VALUE = "state_action_value"
+STATE_VALUE = "state_value"
+"""TorchRL's names for the Q and V outputs (its losses read them)."""

@@ -1,0 +1,298 @@
+"""The PyBullet quadruped with faulty joints, in plain numpy (no torch).
+
+One control step = ``action_repeat`` PD substeps at ``sim_hz`` (eq. 8):
+``tau = kp (q* - q) - kd dq``, clipped to the torque limits. How each motor acts
+comes from the fault's kinds (``Fault.actuation``): a stuck joint is held by a stiff
+position motor at its angle and ignores its command, a free one gets no torque, a
+weak one a cut torque limit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import os
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+import pybullet_data
+from pybullet_utils import bullet_client
+
+from pipeline.world import keys
+from pipeline.world.faults import Fault
+from pipeline.world.rewards import RewardParams, reward_terms, total_reward
+from pipeline.world.robots import NUM_JOINTS, RobotSpec
+
+TERRAINS = ("flat", "rough")
+STUCK_FORCE = 1000.0
+"""Force (N m) of the motor that holds a stuck joint; far above any leg torque."""
+CONTACT_FORCE = 1.0
+"""Normal force (N) above which a foot counts as touching down."""
+MAX_LIN_VEL = 50.0
+MAX_JOINT_VEL = 500.0
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    sim_hz: float = 1000.0
+    action_repeat: int = 20
+    terrain: str = "flat"
+    rough_amplitude: float = 0.04
+    """Peak-to-peak height of the rough heightfield (m)."""
+    max_tilt: float = 0.8
+    """|roll| or |pitch| beyond this (rad) ends the episode."""
+    settle_time: float = 0.3
+    """Seconds of PD on the standing pose after a reset, before t = 0."""
+    friction: float = 1.0
+    command_ramp: bool = False
+    """Ramp each control step's command linearly from the previous one over the substeps,
+    as the deploy loop's interpolation to the motor rate does (``pipeline.deploy``);
+    False holds it over the step (a zero-order hold, the paper's training setting)."""
+
+    @property
+    def control_dt(self) -> float:
+        return self.action_repeat / self.sim_hz
+
+
+def interpolate(previous: np.ndarray, target: np.ndarray, substeps: int) -> np.ndarray:
+    """(substeps, n) commands ramping from ``previous`` to ``target``: the last row is ``target``."""
+    frac = np.arange(1, substeps + 1, dtype=np.float64)[:, None] / substeps
+    return previous[None, :] + frac * (np.asarray(target) - previous)[None, :]
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """PyBullet's C code prints a line (``argv[0]=``) on every connect; keep it off the console."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+
+
+class QuadrupedSim:
+    """A robot on the ground; ``reset`` then ``step(q_cmd)`` returns numpy arrays by key."""
+
+    def __init__(self, robot: RobotSpec, config: SimConfig = SimConfig(), *, seed: int = 0,
+                 reward_params: RewardParams = RewardParams()):
+        if config.terrain not in TERRAINS:
+            raise ValueError(f"unknown terrain {config.terrain!r}; valid choices: {', '.join(TERRAINS)}")
+        self.robot, self.config, self.reward_params = robot, config, reward_params
+        self.rng = np.random.default_rng(seed)
+        self._build()
+        self.fault = Fault()
+        self.driven, self.locked = np.ones(NUM_JOINTS, dtype=bool), np.zeros(NUM_JOINTS, dtype=bool)
+        self.torque_limit = np.array(robot.torque_limit, dtype=np.float64)
+        self._tau = np.zeros(NUM_JOINTS)
+        self.target_vel = np.zeros(2)
+        self.target_yaw = 0.0
+
+    # -- set-up -------------------------------------------------------------------------
+    def _build(self) -> None:
+        """A fresh PyBullet world with the ground and the robot."""
+        config = self.config
+        with _quiet_stdout():
+            self.p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        cid = self.p._client
+        self._get_joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
+        self._set_motors = functools.partial(pybullet.setJointMotorControlArray, physicsClientId=cid)
+        self._step_simulation = functools.partial(pybullet.stepSimulation, physicsClientId=cid)
+        self.p.setAdditionalSearchPath(pybullet_data.getDataPath())
+        self.p.setTimeStep(1.0 / config.sim_hz)
+        self.p.setGravity(0, 0, -9.81)
+        self.ground = self._make_ground()
+        self.body = self.p.loadURDF(self.robot.urdf, [0, 0, self.robot.base_height],
+                                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        self._index_links()
+        for link in self.feet:
+            self.p.changeDynamics(self.body, link, lateralFriction=config.friction)
+        self.p.changeDynamics(self.ground, -1, lateralFriction=config.friction)
+        self.broken = False
+
+    def _make_ground(self) -> int:
+        if self.config.terrain == "flat":
+            return self.p.loadURDF("plane.urdf")
+        n, cell = 256, 0.05
+        heights = self.rng.uniform(0.0, self.config.rough_amplitude, size=(n, n))
+        heights[n // 2 - 6: n // 2 + 6, n // 2 - 6: n // 2 + 6] = 0.0  # a flat spawn patch
+        shape = self.p.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
+            heightfieldData=heights.ravel().tolist(), numHeightfieldRows=n,
+            numHeightfieldColumns=n)
+        ground = self.p.createMultiBody(0, shape)
+        # PyBullet centres a heightfield on its mid-height; put the spawn patch at z = 0.
+        self.p.resetBasePositionAndOrientation(ground, [0, 0, self.config.rough_amplitude / 2],
+                                               [0, 0, 0, 1])
+        return ground
+
+    def _index_links(self) -> None:
+        by_joint, by_link = {}, {}
+        for j in range(self.p.getNumJoints(self.body)):
+            info = self.p.getJointInfo(self.body, j)
+            by_joint[info[1].decode()] = j
+            by_link[info[12].decode()] = j
+        missing = [n for n in self.robot.urdf_joint_names if n not in by_joint]
+        if missing:
+            raise ValueError(f"URDF {self.robot.urdf} lacks joints {missing}")
+        self.joints = [by_joint[n] for n in self.robot.urdf_joint_names]
+        self.feet = [by_link[n] for n in self.robot.foot_links]
+        self.trunk_links = {-1} | {by_link[n] for n in self.robot.base_link_names if n in by_link}
+        self._foot_slot = {link: i for i, link in enumerate(self.feet)}
+        # Default velocity motors would fight the torques; switch them off once.
+        self.p.setJointMotorControlArray(self.body, self.joints, pybullet.VELOCITY_CONTROL,
+                                         forces=[0.0] * NUM_JOINTS)
+
+    # -- episode --------------------------------------------------------------------------
+    def reset(self, fault: Fault = Fault(), *, target_vel=(0.5, 0.0), target_yaw: float = 0.0):
+        """Place the robot standing, lock ``fault``'s joints, settle; return the first state."""
+        if self.broken:  # a blown-up world may keep NaNs through resets: start a new one
+            self.close()
+            self._build()
+        p, robot = self.p, self.robot
+        self.fault = fault
+        self.target_vel = np.asarray(target_vel, dtype=np.float64)
+        self.target_yaw = float(target_yaw)
+        act = fault.actuation(robot)
+        self.driven, self.locked, self.torque_limit = act.driven, act.locked, act.torque_limit
+        self.q_hold = act.start_q
+        p.resetBasePositionAndOrientation(self.body, [0, 0, robot.base_height], [0, 0, 0, 1])
+        p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0])
+        q_urdf = robot.to_urdf(self.q_hold)
+        for j, qj in zip(self.joints, q_urdf):
+            p.resetJointState(self.body, j, qj, 0.0)
+        # Every joint not held by a position motor gets its default velocity motor switched
+        # off (a joint locked in the last episode keeps its position motor otherwise).
+        unlocked = [j for j, lock in zip(self.joints, self.locked) if not lock]
+        p.setJointMotorControlArray(self.body, unlocked, pybullet.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(unlocked))
+        for j, qj, lock in zip(self.joints, q_urdf, self.locked):
+            if lock:
+                p.setJointMotorControl2(self.body, j, pybullet.POSITION_CONTROL, targetPosition=qj,
+                                        targetVelocity=0.0, force=STUCK_FORCE, positionGain=1.0,
+                                        velocityGain=1.0)
+        self._driven_joints = [j for j, d in zip(self.joints, self.driven) if d]
+        for _ in range(int(self.config.settle_time * self.config.sim_hz)):
+            self._substep(self.q_hold)
+        self.t = 0.0
+        out = self._state()
+        out[keys.Q_CMD] = self.q_hold.copy()
+        self._last_cmd = np.clip(self.q_hold, robot.joint_lower, robot.joint_upper)  # the ramp's start
+        out[keys.REWARD_TERMS] = np.zeros(6)
+        out[keys.REWARD] = 0.0
+        return out
+
+    def _substep(self, q_cmd: np.ndarray) -> float:
+        """One PD substep; returns |tau * qdot| * dt summed over the driven joints (J)."""
+        # The hot loop: pybullet functions bound once, no np.clip (slow on 12 numbers).
+        robot, driven, limit = self.robot, self.driven, self.torque_limit
+        states = self._get_joint_states(self.body, self.joints)
+        sign = robot.joint_sign
+        q = sign * np.array([s[0] for s in states])
+        dq = sign * np.array([s[1] for s in states])
+        tau = robot.kp * (q_cmd - q) - robot.kd * dq
+        tau = np.minimum(np.maximum(tau, -limit), limit)[driven]
+        self._set_motors(self.body, self._driven_joints, pybullet.TORQUE_CONTROL,
+                         forces=sign[driven] * tau)
+        self._step_simulation()
+        self._tau = tau
+        return float(np.abs(tau * dq[driven]).sum()) / self.config.sim_hz
+
+    @property
+    def applied_torque(self) -> np.ndarray:
+        """(12,) the torque each motor applied in the last substep (N m, paper convention): 0 for
+        a joint that is not driven (stuck joints are held by their position motor instead)."""
+        out = np.zeros(NUM_JOINTS)
+        out[self.driven] = self._tau
+        return out
+
+    def step(self, q_cmd: np.ndarray) -> dict[str, np.ndarray]:
+        """Run one control step with joint command q* (paper convention).
+
+        ``q_cmd`` is (12,), held over the step (or ramped to, with ``command_ramp``), or
+        (action_repeat, 12), one row per substep (as the deploy loop sends).
+        """
+        rows = np.asarray(q_cmd, dtype=np.float64).reshape(-1, NUM_JOINTS)
+        repeat = self.config.action_repeat
+        if len(rows) not in (1, repeat):
+            raise ValueError(f"q_cmd has {len(rows)} rows; valid: 1 or action_repeat ({repeat})")
+        rows = np.clip(rows, self.robot.joint_lower, self.robot.joint_upper)
+        target = rows[-1]
+        if self.config.command_ramp and len(rows) == 1:
+            rows = interpolate(self._last_cmd, target, repeat)
+        self._last_cmd = target
+        energy = 0.0
+        for i in range(repeat):
+            energy += self._substep(rows[i if len(rows) > 1 else 0])
+        q_cmd = rows[-1]
+        self.t += self.config.control_dt
+        out = self._state()
+        out[keys.Q_CMD] = np.where(self.locked, self.q_hold, q_cmd)
+        terms = reward_terms(
+            target_vel=self.target_vel, base_vel_xy=out["_world_vel"][:2], rpy=out[keys.BASE_RPY],
+            target_yaw=self.target_yaw, feet_vel_xy=out["_feet_vel_xy"], energy=energy,
+            body_contacts=out["_body_contacts"], feet_contact=out[keys.FOOT_CONTACT],
+            params=self.reward_params)
+        if out[keys.UNSTABLE] or not np.all(np.isfinite(terms)):
+            self.broken = True
+            out[keys.UNSTABLE] = out["fell"] = True
+            terms = np.zeros(6)
+        out[keys.REWARD_TERMS] = terms
+        out[keys.REWARD] = total_reward(terms)
+        return out
+
+    # -- state ------------------------------------------------------------------------------
+    def _state(self) -> dict[str, np.ndarray]:
+        p, robot = self.p, self.robot
+        pos, quat = p.getBasePositionAndOrientation(self.body)
+        lin, ang = p.getBaseVelocity(self.body)
+        rot = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        states = p.getJointStates(self.body, self.joints)
+        q = robot.to_paper(np.array([s[0] for s in states]))
+        dq = robot.to_paper(np.array([s[1] for s in states]))
+        contact = np.zeros(4)
+        others: set[int] = set()
+        trunk_hit = False
+        for c in p.getContactPoints(bodyA=self.body, bodyB=self.ground):
+            link, force = c[3], c[9]
+            slot = self._foot_slot.get(link)
+            if slot is not None:
+                contact[slot] += force
+            else:
+                others.add(link)
+                trunk_hit |= link in self.trunk_links
+        feet = p.getLinkStates(self.body, self.feet, computeLinkVelocity=1)
+        feet_vel = np.array([f[6][:2] for f in feet])
+        lin, ang = np.array(lin), np.array(ang)
+        rpy = np.array(p.getEulerFromQuaternion(quat))
+        unstable = not (np.all(np.isfinite(lin)) and np.all(np.isfinite(q)) and np.all(np.isfinite(pos))
+                        and np.abs(lin).max() < MAX_LIN_VEL and np.abs(dq).max() < MAX_JOINT_VEL)
+        fell = trunk_hit or abs(rpy[0]) > self.config.max_tilt or abs(rpy[1]) > self.config.max_tilt
+        out = {
+            keys.BASE_LIN_VEL: rot.T @ lin,
+            keys.BASE_RPY: rpy,
+            keys.BASE_ANG_VEL: rot.T @ ang,
+            keys.JOINT_POS: q,
+            keys.JOINT_VEL: dq,
+            keys.FOOT_CONTACT: (contact > CONTACT_FORCE).astype(np.float64),
+            keys.BASE_POS: np.array(pos),
+            "_world_vel": lin,
+            "_feet_vel_xy": feet_vel,
+        }
+        if unstable:  # report zeros, never NaN, and let the caller end the episode
+            out = {k: np.zeros_like(v, dtype=np.float64) for k, v in out.items()}
+        out.update({keys.TARGET_VEL: self.target_vel.copy(), keys.UNSTABLE: bool(unstable),
+                    "fell": bool(fell or unstable), "_body_contacts": len(others)})
+        return out
+
+    def close(self) -> None:
+        try:
+            self.p.disconnect()
+        except pybullet.error:
+            pass
