@@ -10,8 +10,8 @@ env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
 and prints control steps/s for both and the ratio b/a (target: at least 0.85).
 The two are interleaved over several rounds and the best round of each is kept,
 so a burst of load from other processes on this shared machine hurts neither.
-``update`` and ``inference`` are described in ``pipeline.bench_update`` and
-``pipeline.bench_inference``.
+``update`` and ``inference`` are described in ``pipeline.benchmarks.update`` and
+``pipeline.benchmarks.inference``.
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ import sys
 import torch
 
 from pipeline.benchmarks.env import bench_env
-from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail
+from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, robot_from_args
 
 
 def bench_update_cli(args) -> dict:
-    from pipeline.bench_update import bench_loop, bench_update
+    from pipeline.benchmarks.update import bench_loop, bench_update
 
     torch.set_num_threads(2)
     result = bench_update(batch=args.batch_size, context=args.context_batch_size, steps=args.steps,
@@ -45,7 +45,7 @@ def bench_update_cli(args) -> dict:
 
 
 def bench_inference_cli(args) -> dict:
-    from pipeline.bench_inference import NETWORKS, bench_inference, report
+    from pipeline.benchmarks.inference import NETWORKS, bench_inference, report
 
     if args.networks not in NETWORKS:
         raise CliError(f"unknown networks {args.networks!r}; valid choices: {', '.join(NETWORKS)}")
@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.what == "env":
             if min(args.num_envs) <= 0:
                 raise CliError("--num-envs must be positive integers")
-            result = bench_env(args)
+            result = bench_env(args, robot_from_args(args))
         elif args.what == "update":
             result = bench_update_cli(args)
         else:

@@ -18,12 +18,19 @@ from __future__ import annotations
 import os
 import sys
 
-from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail, finite_float
+from pipeline.cli import (
+    BAD_INPUT,
+    ArgumentParser,
+    CliError,
+    add_fault_args,
+    fail,
+    fault_from_args,
+    finite_float,
+)
 from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
-from pipeline.evaluation.records import write_outputs
+from pipeline.evaluation.records import project_relative, write_outputs
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import parse_stuck
 from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 
@@ -32,8 +39,7 @@ def parse_args(argv):
     parser = ArgumentParser(prog="python -m pipeline.deploy", description=__doc__.split("\n\n")[0])
     parser.add_argument("--onnx", required=True, help="a directory written by pipeline.export")
     parser.add_argument("--urdf", default=None, help="the robot's URDF, for robots that do not ship one")
-    parser.add_argument("--stuck", nargs="*", default=[], metavar="JOINT=ANGLE",
-                        help="stuck joints, e.g. FL_knee=1.8 (rad, paper convention)")
+    add_fault_args(parser)
     parser.add_argument("--seconds", type=finite_float("seconds"), default=20.0)
     parser.add_argument("--sim-hz", type=int, default=1000, help="motor / simulator rate (a multiple of 50)")
     parser.add_argument("--filter-order", type=int, default=FilterConfig.order)
@@ -66,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             raise CliError(str(err)) from None
         policy = OnnxPolicy(args.onnx)
         robot = make_robot(policy.config["robot"], args.urdf)
-        fault = parse_stuck(args.stuck, robot)
+        fault = fault_from_args(args, robot)
     except BAD_INPUT as err:
         return fail(err)
     sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ))
@@ -76,14 +82,15 @@ def main(argv: list[str] | None = None) -> int:
                                interpolation=not args.no_interpolation, noise=not args.no_noise,
                                adapt=not args.no_adapt,
                                true_leg=fault.injured_legs[0] if fault.joints else None)
-    metrics.update({"policy": "onnx", "onnx_dir": os.path.abspath(args.onnx), "robot": robot.name,
-                    "stuck": fault.as_dict(), "speed": env_config.speed, "heading": env_config.heading,
+    metrics.update({"policy": "onnx", "onnx_dir": project_relative(args.onnx), "robot": robot.name,
+                    "stuck": fault.as_dict(), "fault": fault.specs(), "speed": env_config.speed,
+                    "heading": env_config.heading,
                     "seed": args.seed, "sim_hz": args.sim_hz, "control_hz": CONTROL_HZ,
                     "filter": {"order": filter_config.order, "cutoff_hz": filter_config.cutoff_hz,
                                "enabled": filter_config.enabled},
                     "interpolation": not args.no_interpolation,
                     "observation_noise": not args.no_noise, "joint_names": list(JOINT_NAMES)})
-    stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
+    stuck = fault.label()
     write_outputs(args.out, data, metrics, f"ONNX deploy on {robot.name} ({stuck}), {args.sim_hz} Hz motors")
     adapt = metrics.get("adaptation")
     legs = f" predicted {adapt['predicted_leg']} -> reference {adapt['reference_leg']}" if adapt else ""

@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=None, help="default: the run folder of the checkpoint")
     parser.add_argument("--urdf", default=None, help="URDF path for lite3 runs")
     args = parser.parse_args(argv)
-    from pipeline.run import agent_from_checkpoint
+    from pipeline.learn.runspec import agent_from_checkpoint
 
     try:
         agent, robot, cfg = agent_from_checkpoint(args.checkpoint, urdf=args.urdf)

@@ -1,8 +1,8 @@
 """Run one episode and write ``rollout.npz``, ``metrics.json`` and ``rollout.png``.
 
     python -m pipeline.rollout --policy ref-only [--robot a1|lite3] [--urdf PATH]
-        [--stuck FL_knee=1.8 ...] [--seconds 10] [--speed V] [--heading RHO]
-        [--terrain flat|rough] [--seed N] --out DIR
+        [--stuck FL_knee=1.8 ...] [--fault FL_knee=free HR_hip=weak:0.3 ...] [--seconds 10]
+        [--speed V] [--heading RHO] [--terrain flat|rough] [--seed N] --out DIR
 
 Every angle is in the paper's convention (standing: ab 0, hip -0.9, knee 1.8).
 Bad input gets one error line and exit code 2 before anything is written; the
@@ -17,11 +17,20 @@ import sys
 
 import torch
 
-from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, finite_float
+from pipeline.cli import (
+    BAD_INPUT,
+    ArgumentParser,
+    CliError,
+    add_fault_args,
+    add_robot_args,
+    fail,
+    fault_from_args,
+    finite_float,
+)
 from pipeline.evaluation.episodes import run_episode
 from pipeline.evaluation.records import write_outputs
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import Fault, parse_stuck
+from pipeline.world.faults import Fault
 from pipeline.world.robots import LEGS, RobotSpec, make_robot
 from pipeline.world.sim import TERRAINS, SimConfig
 
@@ -34,8 +43,7 @@ def parse_args(argv: list[str] | None):
     parser.add_argument("--policy", required=True,
                         help=f"{', '.join(POLICIES)} or a meta-SAC checkpoint (Ref+MetaRL with adaptation)")
     add_robot_args(parser)
-    parser.add_argument("--stuck", nargs="*", default=[], metavar="JOINT=ANGLE",
-                        help="stuck joints, e.g. FL_knee=1.8 (rad, paper convention)")
+    add_fault_args(parser)
     parser.add_argument("--seconds", type=finite_float("seconds"), default=10.0)
     parser.add_argument("--speed", type=finite_float("speed"), default=0.5, help="target speed (m/s)")
     parser.add_argument("--heading", type=finite_float("heading"), default=0.0,
@@ -52,7 +60,7 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
         raise CliError(f"unknown policy {args.policy!r}; valid choices: {', '.join(POLICIES)} "
                        "or a checkpoint file (runs/<run>/checkpoints/last.pt)")
     robot = make_robot(args.robot, args.urdf)
-    fault = parse_stuck(args.stuck, robot)
+    fault = fault_from_args(args, robot)
     if not 0.0 <= args.speed <= MAX_SPEED:
         raise CliError(f"speed {args.speed} m/s is out of range; valid: 0 to {MAX_SPEED} m/s")
     if not 0.0 < args.seconds <= 600.0:
@@ -72,8 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         return fail(err)
     controller, residual = None, {}
     if args.policy not in POLICIES:
-        from pipeline.adaptation import Adaptive
-        from pipeline.run import agent_from_checkpoint
+        from pipeline.learn.adaptation import Adaptive
+        from pipeline.learn.runspec import agent_from_checkpoint
 
         try:
             agent, _, spec = agent_from_checkpoint(args.policy, urdf=args.urdf)
@@ -92,9 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     if controller is not None:
         metrics["checkpoint"] = args.policy
     metrics.update({"policy": policy_name, "robot": robot.name, "stuck": fault.as_dict(),
+                    "fault": fault.specs(),
                     "speed": config.speed, "heading": config.heading, "terrain": config.sim.terrain,
                     "seed": args.seed, "sim": dataclasses.asdict(config.sim)})
-    stuck = ", ".join(f"{j}={a:g}" for j, a in fault.as_dict().items()) or "healthy"
+    stuck = fault.label()
     title = f"{policy_name} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
     write_outputs(args.out, data, metrics, title)
     dx, dy = metrics["distance"]

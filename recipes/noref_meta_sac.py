@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
-from recipes.meta_sac import cli  # noqa: E402
 
 
 @dataclass

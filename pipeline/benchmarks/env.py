@@ -20,7 +20,6 @@ import time
 
 import torch
 
-from pipeline.cli import robot_from_args
 from pipeline.envs.stack import make_env, make_gait
 from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
@@ -65,9 +64,8 @@ def _torchrl(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
     return steps * num_envs / elapsed
 
 
-def bench_env(args) -> dict:
+def bench_env(args, robot) -> dict:
     torch.set_num_threads(1)
-    robot = robot_from_args(args)
     config = EnvConfig()
     rows = []
     for n in args.num_envs:

@@ -21,8 +21,8 @@ from pipeline.deployment.export import export
 from pipeline.deployment.loop import OnnxPolicy
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
+from pipeline.learn.checkpoint import save_checkpoint
 from pipeline.learn.runspec import agent_from_checkpoint
-from pipeline.learn.training import save_checkpoint
 from pipeline.world.gait import ReferenceGait
 
 PAPER_STEP_MS = 0.6

@@ -35,17 +35,10 @@ from tqdm import tqdm
 
 from pipeline.evaluation.figures import FIGURES, Comparison
 from pipeline.evaluation.methods import RECIPES, method_order  # noqa: F401  (RECIPES: the CLI's choices)
+from pipeline.evaluation.records import ROOT, project_relative
 from pipeline.world.errors import BadInput
 
 BASELINE = "Ref-Only"
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def project_relative(path: str) -> str:
-    """``path`` relative to the project root when it lies inside it (results carry no
-    machine's absolute paths), else as given."""
-    rel = os.path.relpath(os.path.abspath(path), ROOT)
-    return path if rel.startswith("..") else rel
 
 
 def load_run(path: str) -> dict:

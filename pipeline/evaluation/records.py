@@ -11,6 +11,15 @@ import numpy as np
 
 from pipeline.evaluation.plots import plot_rollout
 
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def project_relative(path: str) -> str:
+    """``path`` relative to the project root when it lies inside it (results carry no
+    machine's absolute paths), else as given."""
+    rel = os.path.relpath(os.path.abspath(path), ROOT)
+    return path if rel.startswith("..") else rel
+
 
 def write_outputs(out: str, data: dict, metrics: dict, title: str) -> None:
     os.makedirs(out, exist_ok=True)

@@ -9,8 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from torchrl.envs import check_env_specs
 
 import pipeline  # noqa: F401  (registers the gymnasium id)
-from pipeline import bench
-from pipeline.envs.gym_env import ENV_ID
+from pipeline import ENV_ID, bench
 from pipeline.envs.quadruped import QuadrupedEnv
 from pipeline.envs.stack import find_transform, make_env
 from pipeline.world import keys

@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline import deploy, rollout
+from pipeline.deployment import loop
 from pipeline.deployment.export import PARITY_TOL, example_inputs, export, graph_modules, parity
 from pipeline.deployment.loop import session
+from pipeline.evaluation import episodes
 from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.agent import Agent, AgentConfig
-from pipeline.learn.training import save_checkpoint
+from pipeline.learn.checkpoint import save_checkpoint
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault, parse_stuck
@@ -60,9 +61,9 @@ def test_export_writes_three_graphs_with_parity(exported):
 
 def test_parity_on_real_rollout_inputs(exported):
     agent, out = exported
-    policy = deploy.OnnxPolicy(str(out))
+    policy = loop.OnnxPolicy(str(out))
     config = EnvConfig(episode_seconds=0.6)
-    data, _ = deploy.run_deploy(policy, make_robot("a1"), parse_stuck(["FR_knee=2.0"]), config, seed=1)
+    data, _ = loop.run_deploy(policy, make_robot("a1"), parse_stuck(["FR_knee=2.0"]), config, seed=1)
     obs = np.concatenate([data[k] for k in ("base_lin_vel", "base_rpy", "base_ang_vel", "q", "dq",
                                             "foot_contact")], 1).astype(np.float32)
     context = np.concatenate([obs[:-1], data["q_cmd"][1:] - data["q_ref"][1:], data["reward"][1:, None],
@@ -81,7 +82,7 @@ def test_parity_on_real_rollout_inputs(exported):
 @pytest.mark.parametrize("ramp", [False, True])
 def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported, monkeypatch, ramp):
     agent, out = exported
-    make_env = rollout.make_env
+    make_env = episodes.make_env
 
     def noiseless(*args, **kwargs):
         env = make_env(*args, **kwargs)
@@ -90,12 +91,12 @@ def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported,
                 t.std.zero_()
         return env
 
-    monkeypatch.setattr(rollout, "make_env", noiseless)
+    monkeypatch.setattr(episodes, "make_env", noiseless)
     robot, fault = make_robot("a1"), parse_stuck(["HL_knee=2.1"])
     config = EnvConfig(sim=SimConfig(command_ramp=ramp), episode_seconds=1.0)  # ramp: trained with it
     controller = Adaptive(agent, adapt_steps=10)
-    torch_data, torch_metrics = rollout.run_episode(robot, fault, config, controller=controller)
-    data, metrics = deploy.run_deploy(deploy.OnnxPolicy(str(out)), robot, fault, config,
+    torch_data, torch_metrics = episodes.run_episode(robot, fault, config, controller=controller)
+    data, metrics = loop.run_deploy(loop.OnnxPolicy(str(out)), robot, fault, config,
                                       filter_config=FilterConfig(enabled=False), interpolation=ramp,
                                       noise=False)
     residual = np.abs(data["q_cmd"] - data["q_ref"]).max()
@@ -131,9 +132,9 @@ def test_deploy_cli_healthy_episode_runs_without_torch(tmp_path):
 
 def test_deploy_at_another_motor_rate(exported):
     _, out = exported
-    policy = deploy.OnnxPolicy(str(out))
+    policy = loop.OnnxPolicy(str(out))
     config = EnvConfig(sim=SimConfig(sim_hz=2000.0, action_repeat=40), episode_seconds=0.4)
-    data, metrics = deploy.run_deploy(policy, make_robot("a1"), Fault(), config)
+    data, metrics = loop.run_deploy(policy, make_robot("a1"), Fault(), config)
     assert metrics["steps"] == 20 and np.all(np.isfinite(data["q"]))
 
 

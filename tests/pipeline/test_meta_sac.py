@@ -6,8 +6,9 @@ from tensordict import TensorDict
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.agent import Agent, AgentConfig
-from pipeline.learn.buffers import CONTEXT, TaskBuffers, transition_dim
+from pipeline.learn.buffers import TaskBuffers, transition_dim
 from pipeline.learn.meta_sac import MetaSACLoss, total_loss
+from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import parse_stuck
 from pipeline.world.robots import make_robot
@@ -85,7 +86,7 @@ def test_buffers_keep_tasks_apart():
     buffers.start_round(0)  # emptying C_0 leaves C_1 and both replay buffers alone
     assert len(buffers.context[0]) == 0 and len(buffers.context[1]) == 10
     assert len(buffers.replay[0]) == 12 and not buffers.ready(1)
-    assert buffers.context[1].sample()[CONTEXT].shape == (3, transition_dim())
+    assert buffers.context[1].sample()[keys.CONTEXT].shape == (3, transition_dim())
 
 
 def test_adaptation_runs_with_untrained_weights():

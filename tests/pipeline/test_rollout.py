@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline import rollout
+from pipeline.evaluation import episodes
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import parse_stuck
 from pipeline.world.robots import make_robot
@@ -28,7 +29,7 @@ def test_healthy_ref_only_trots_forward(robot_name, request):
     urdf = request.getfixturevalue("lite3_urdf") if robot_name == "lite3" else None
     robot = make_robot(robot_name, urdf)
     config = EnvConfig(episode_seconds=SECONDS, speed=SPEED)
-    _, metrics = rollout.run_episode(robot, parse_stuck([]), config)
+    _, metrics = episodes.run_episode(robot, parse_stuck([]), config)
     _check_healthy_trot(metrics)
 
 
@@ -63,7 +64,7 @@ def test_rollout_cli_writes_files_and_holds_the_stuck_joint(tmp_path):
 def test_rollout_diagonal_heading_moves_diagonally(tmp_path):
     robot = make_robot("a1")
     config = EnvConfig(episode_seconds=4.0, speed=0.4, heading=np.pi / 4)
-    _, metrics = rollout.run_episode(robot, parse_stuck([]), config)
+    _, metrics = episodes.run_episode(robot, parse_stuck([]), config)
     dx, dy = metrics["distance"]
     assert not metrics["fell"]
     assert dx > 0.3 and dy > 0.3, (dx, dy)

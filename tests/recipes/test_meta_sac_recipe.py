@@ -66,7 +66,7 @@ def test_resume_continues_the_counters(smoke_run, tmp_path):
 
 
 def test_resume_continues_the_time_totals(tmp_path):
-    from pipeline.learn.training import load_checkpoint, save_checkpoint
+    from pipeline.learn.checkpoint import load_checkpoint, save_checkpoint
 
     part = _run(tmp_path, "part", "--total-frames", "240")
     path = str(Path(part["run_dir"]) / "checkpoints/last.pt")
@@ -120,7 +120,9 @@ def test_bad_checkpoint_is_one_clear_line(tmp_path, content, problem):
 def test_unknown_preset_is_one_clear_line(tmp_path):
     proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "huge"], capture_output=True, text=True,
                           timeout=300, cwd=tmp_path)
-    assert proc.returncode == 2 and "unknown preset 'huge'; valid choices: smoke, quick, paper" in proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
+    assert proc.returncode == 2 and len(lines) == 1 and "invalid choice: 'huge'" in lines[0], proc.stderr
+    assert all(name in lines[0] for name in ("smoke", "quick", "paper")), lines[0]
 
 
 def test_prior_reference_fl_collects_the_prior_phase_with_reference_fl(tmp_path, monkeypatch):
@@ -143,8 +145,8 @@ def test_prior_reference_fl_needs_the_rag(tmp_path):
     recipe = _recipe()
     cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--prior-reference", "FL",
                         "--residual", "standing"])
-    from pipeline.cli import CliError
+    from pipeline.learn.validation import ConfigError
 
-    with pytest.raises(CliError, match="prior_reference FL needs the RAG"):
+    with pytest.raises(ConfigError, match="prior_reference FL needs the RAG"):
         recipe.main(cfg)
     assert not any(tmp_path.iterdir())  # nothing half-written

@@ -4,6 +4,7 @@ import importlib
 import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -18,8 +19,28 @@ VARIANTS = {"part_sac": "Ref+PartSAC", "full_sac": "Ref+FullSAC", "redq": "REDQ"
             "noref_meta_sac": "NoRef+MetaRL", "foothold_meta_sac": "Foothold+MetaRL"}
 
 
+RECIPES = sorted(p.stem for p in (ROOT / "recipes").glob("*.py") if not p.stem.startswith("_"))
+
+
 def _variant(name):
     return importlib.import_module(f"recipes.{name}")
+
+
+_load = _variant
+
+
+def test_every_recipe_is_in_the_method_registry_and_agrees_with_it():
+    from pipeline.envs.stack import RESIDUALS
+    from pipeline.evaluation.methods import BY_RECIPE
+    from pipeline.learn.losses import LOSSES
+
+    assert sorted(BY_RECIPE) == RECIPES, "recipes/ and pipeline.evaluation.methods.METHODS differ"
+    for recipe in RECIPES:
+        config, method = _load(recipe).Config(), BY_RECIPE[recipe]
+        assert config.recipe == recipe and config.method == method.label, recipe
+        assert method.residual in RESIDUALS and getattr(config, "residual", "joint") == method.residual
+        assert method.loss is None or (method.loss in LOSSES and config.loss == method.loss), recipe
+        assert hasattr(_load(recipe), "PRESETS") and hasattr(_load(recipe), "main"), recipe
 
 
 @pytest.fixture(scope="module")
@@ -125,8 +146,12 @@ def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path):
     assert proc.returncode == 2 and "has no config.json" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("args, expected", [(["--total-frames", "abc"], "error parsing --total-frames"),
-                                            (["--no-such-flag"], "unrecognized options: --no-such-flag")])
+@pytest.mark.parametrize("args, expected", [
+    (["--total-frames", "abc"], "argument --total-frames: invalid int value: 'abc'"),
+    (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
+    (["--total-frames", "-5"], "total-frames -5 is out of range; valid: more than 0"),
+    (["--speed", "nan"], "speed 'nan' is not a finite number"),
+])
 def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
     proc = subprocess.run([sys.executable, str(ROOT / "recipes" / "part_sac.py"), "--preset", "smoke",
                            "--runs-dir", str(tmp_path / "runs"), *args],
@@ -134,6 +159,40 @@ def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
     assert proc.returncode == 2 and len(lines) == 1 and expected in lines[0].lower(), proc.stderr
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("recipe", RECIPES)
+@pytest.mark.parametrize("args, expected", [
+    (["--residual-bound", "0"], "residual-bound 0.0 is out of range; valid: more than 0"),
+    (["--batch-size", "0"], "batch-size 0 is out of range; valid: more than 0"),
+    (["--eval-seconds", "-3"], "eval-seconds -3.0 is out of range; valid: more than 0"),
+    (["--checkpoint-every", "0"], "checkpoint-every 0 is out of range; valid: more than 0"),
+    (["--seed", "-1"], "seed -1 is out of range; valid: at least 0"),
+    (["--gamma", "1.5"], "gamma 1.5 is out of range; valid: more than 0, at most 1"),
+    (["--actor-hidden", "64", "0"], "actor-hidden (64, 0) is out of range; valid: more than 0"),
+])
+def test_numeric_fields_are_checked_before_anything_is_written(recipe, args, expected, tmp_path):
+    from pipeline.cli import parse_config
+    from pipeline.learn.validation import ConfigError
+
+    module = _load(recipe)
+    if not hasattr(module.Config, args[0][2:].replace("-", "_")):
+        pytest.skip(f"{recipe} has no {args[0]}")
+    argv = ["--preset", "smoke", "--runs-dir", str(tmp_path), *args]
+    cfg = parse_config(module.Config, module.PRESETS, argv)
+    with pytest.raises(ConfigError, match=re.escape(expected)):
+        module.main(cfg)
+    assert not any(tmp_path.iterdir())  # no run folder
+
+
+def test_every_numeric_field_of_every_recipe_has_a_range_rule():
+    from pipeline.learn.validation import NUMERIC_RULES, numeric_fields
+
+    for recipe in RECIPES:
+        config = _load(recipe).Config
+        missing = [f for f in numeric_fields(config) if f not in NUMERIC_RULES]
+        assert not missing, f"{recipe}: numeric fields without a rule in NUMERIC_RULES: {missing}"
+        assert numeric_fields(config), recipe
 
 
 def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):

@@ -14,7 +14,6 @@ from pipeline.world.faults import FORWARD_TASKS, FaultError, curriculum_range, p
 from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 from transforms import FaultInjection
-from transforms.fault_injection import TASK_ID
 
 ROBOT = make_robot("a1")
 SHORT = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=0.2)
@@ -38,8 +37,8 @@ def test_specs(build, num_envs, source):
     env = build(num_envs=num_envs, **kwargs)
     check_env_specs(env)
     td = env.reset()
-    assert td[TASK_ID].shape == (num_envs, 1)
-    assert td[TASK_ID].dtype == torch.int64
+    assert td[keys.TASK_ID].shape == (num_envs, 1)
+    assert td[keys.TASK_ID].dtype == torch.int64
 
 
 def test_sample_draws_only_from_the_task_list():
@@ -60,13 +59,13 @@ def test_task_id_indexes_the_fault_in_the_simulator(build):
     for _ in range(6):
         td = env.reset()
         for i, sim in enumerate(env.base_env.sims):
-            index = int(td[TASK_ID][i])
+            index = int(td[keys.TASK_ID][i])
             assert 0 <= index < len(TASKS)
             assert sim.fault.joints == ft.tasks[index]
             np.testing.assert_allclose(sim.fault.angles, ft.faults[i].angles, atol=1e-6)
             seen.add(index)
         td = env.rand_step(td)
-        torch.testing.assert_close(td["next", TASK_ID], td[TASK_ID])
+        torch.testing.assert_close(td["next", keys.TASK_ID], td[keys.TASK_ID])
     assert len(seen) > 1
 
 
@@ -115,8 +114,8 @@ def test_fixed_fault_reports_task_minus_one(build):
     fault = parse_stuck(["HR_hip=-1.0"])
     env = build(fault=fault, num_envs=2)
     td = env.rollout(3)
-    assert torch.all(td[TASK_ID] == -1)
-    assert torch.all(td["next", TASK_ID] == -1)
+    assert torch.all(td[keys.TASK_ID] == -1)
+    assert torch.all(td["next", keys.TASK_ID] == -1)
     assert all(sim.fault == fault for sim in env.base_env.sims)
 
 

@@ -67,7 +67,7 @@ def finite_number(text: str | None, what: str, joint: str, example: str) -> floa
     if text is None:
         raise FaultError(f"{what} for {joint} is missing; valid: e.g. {example}")
     try:
-        value = float(text)
+        value = float(text)  # "" (JOINT=) is not a number either
     except ValueError:
         raise FaultError(f"{what} {text!r} for {joint} is not a number") from None
     if not math.isfinite(value):

@@ -131,7 +131,7 @@ def parse_faults(specs: Iterable[str], robot: RobotSpec | None = None) -> Fault:
     items: dict[str, tuple[str, float]] = {}
     for spec in specs:
         joint, sep, rest = spec.partition("=")
-        if not sep or not rest:
+        if not sep:
             raise FaultError(f"fault {spec!r} must read JOINT=ANGLE or JOINT=KIND[:VALUE], e.g. FL_knee=1.8, "
                              f"FL_knee=free, HR_hip=weak:0.3; kinds: {', '.join(FAULT_KINDS)}")
         check_joint(joint)
