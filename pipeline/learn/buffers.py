@@ -68,8 +68,10 @@ class TaskBuffers:
         return torch.stack([c.sample()[keys.CONTEXT] for c in self.context])
 
     def state_dict(self) -> dict:
-        """Only the filled part of each storage and its write cursor: TorchRL's own state
-        dict holds the whole preallocated capacity (4 GB for four 1e6 buffers)."""
+        """Only the filled part of each storage and its writer's state. ``ReplayBuffer.state_dict``
+        would do the job but holds the whole preallocated capacity (4 GB for four 1e6 buffers),
+        so the storage part stays hand-written; the writer's cursor goes through its own
+        public ``state_dict``."""
         return {"replay": [_filled(b) for b in self.replay], "context": [_filled(c) for c in self.context]}
 
     def load_state_dict(self, state: dict) -> None:
@@ -78,10 +80,11 @@ class TaskBuffers:
                 b.empty()
                 if s["data"] is not None:
                     b.extend(s["data"])
-                b._writer._cursor = s["cursor"]
+                # Checkpoints from before the writer state was saved carry only the cursor.
+                b.writer.load_state_dict(s["writer"] if "writer" in s else {"_cursor": s["cursor"]})
 
 
 def _filled(buffer: ReplayBuffer) -> dict:
     n = len(buffer)
     data = buffer.storage[:n].clone() if n else None
-    return {"data": data, "cursor": int(buffer._writer._cursor)}
+    return {"data": data, "writer": buffer.writer.state_dict()}
