@@ -1,5 +1,6 @@
 """Bad input: one clear error line naming the problem and the choices, exit 2, nothing written."""
 
+import json
 import subprocess
 import sys
 
@@ -20,6 +21,13 @@ CASES = [
     (["--speed", "nan"], "not a finite number", "speed"),
     (["--speed", "9"], "out of range", "1.5"),
     (["--terrain", "ice"], "invalid choice: 'ice'", "flat"),
+    (["--stuck", "FL_knee=1.8", "FL_knee=2.0"], "FL_knee is named twice", "at most once"),
+    (["--stuck", "FL_knee=1.8", "--fault", "FL_knee=free"], "FL_knee is named twice", "at most once"),
+    (["--stuck", "FL_knee=free"], "--stuck takes JOINT=ANGLE", "--fault FL_knee=free"),
+    (["--fault", "FL_knee=zap:1"], "unknown fault kind 'zap'", "stuck, free, weak"),
+    (["--fault", "HR_hip=weak:2"], "out of range", "at most 1"),
+    (["--stuck", "FL_ab=0", "FL_hip=-0.9", "FL_knee=1.8", "--stuck", "FR_ab=0", "FR_hip=-0.9", "FR_knee=1.8",
+      "--stuck", "HL_ab=0"], "7 stuck joints", "at most 6"),
 ]
 
 
@@ -58,3 +66,15 @@ def test_bad_input_by_subprocess_has_no_traceback(extra, problem, tmp_path):
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
     assert len(lines) == 1 and problem in lines[0], proc.stderr
     assert not out.exists()
+
+
+def test_repeated_fault_flags_accumulate(tmp_path, capsys):
+    out = tmp_path / "roll"
+    code = rollout.main(["--policy", "ref-only", "--stuck", "FL_knee=1.8", "--stuck", "HR_hip=-1.0",
+                         "--fault", "FR_knee=free", "--fault", "HL_hip=weak:0.5", "--seconds", "0.2",
+                         "--out", str(out)])
+    assert code == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["stuck"] == {"FL_knee": 1.8, "HR_hip": -1.0}
+    assert metrics["fault"] == ["FL_knee=1.8", "HR_hip=-1", "FR_knee=free", "HL_hip=weak:0.5"]
+    assert "FR_knee=free" in capsys.readouterr().out

@@ -4,6 +4,7 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 from gymnasium.utils.env_checker import check_env
 from torchrl.envs import check_env_specs
@@ -15,7 +16,7 @@ from pipeline.envs.stack import find_transform, make_env
 from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
-from pipeline.world.robots import make_robot
+from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 from transforms import FaultInjection
 
@@ -141,3 +142,27 @@ def test_command_ramp_steps_through_the_interpolated_substeps():
     assert not np.array_equal(q_ramped, q_held)  # a ramp is not a hold
     for sim in (ramped, held):
         sim.close()
+
+
+def test_fault_kinds_reach_the_sim_through_fault_injection_and_the_gym_env():
+    from pipeline.world.faults import parse_faults
+
+    robot = make_robot("a1")
+    fault = parse_faults(["FL_knee=free", "HR_hip=weak:0.3", "FR_hip=-1.0"])
+    env = make_env(robot, SHORT, fault=fault, num_envs=2)
+    env.rollout(3)
+    sim = env.base_env.sims[1]
+    assert set(env.base_env.faults[1].specs()) == set(fault.specs())  # through keys.FAULT_KIND/VALUE
+    knee, hip, fr_hip = (JOINT_NAMES.index(j) for j in ("FL_knee", "HR_hip", "FR_hip"))
+    assert not sim.driven[knee] and not sim.locked[knee] and sim.applied_torque[knee] == 0.0
+    assert sim.torque_limit[hip] == pytest.approx(0.3 * robot.torque_limit[hip])
+    assert sim.locked[fr_hip]
+    env.close()
+
+    genv = gym.make(ENV_ID, faults=["HR_hip=weak:0.3"], episode_seconds=0.2)
+    _, info = genv.reset(seed=0)
+    assert info["fault"] == ["HR_hip=weak:0.3"] and info["stuck"] == {}
+    assert genv.unwrapped.sim.torque_limit[hip] == pytest.approx(0.3 * robot.torque_limit[hip])
+    _, info = genv.reset(options={"faults": ["FL_knee=free"]})
+    assert info["fault"] == ["FL_knee=free"] and not genv.unwrapped.sim.driven[knee]
+    genv.close()

@@ -24,7 +24,7 @@ from pipeline.world.robots import make_robot
 from pipeline.world.sim import SimConfig
 from transforms import ObservationNoise
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 SMALL = dict(encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32, 32), critic_hidden=(32,))
 
 

@@ -1,0 +1,100 @@
+"""The fault-kind registry: a free joint gets no torque, a weak one never more than its cut limit."""
+
+import numpy as np
+import pytest
+
+from pipeline.world.faults import FAULT_KINDS, Fault, FaultError, parse_faults, parse_stuck
+from pipeline.world.robots import JOINT_NAMES, make_robot
+from pipeline.world.sim import QuadrupedSim, SimConfig
+
+ONE_SUBSTEP = SimConfig(action_repeat=1)  # every control step is one PD substep: each is checked
+
+
+def _drive(sim: QuadrupedSim, robot, steps: int = 300):
+    """Command every joint to alternate limits (maximal opposing torques); yield after each substep."""
+    for k in range(steps):
+        target = robot.joint_upper if (k // 25) % 2 == 0 else robot.joint_lower
+        sim.step(target)
+        yield k
+
+
+def test_registry_holds_the_three_kinds_in_encoding_order():
+    assert list(FAULT_KINDS) == ["stuck", "free", "weak"]
+    fault = parse_faults(["FL_knee=1.8", "HR_hip=weak:0.3", "FR_ab=free"])
+    by_joint = sorted(fault.specs(), key=lambda s: JOINT_NAMES.index(s.split("=")[0]))
+    assert Fault.from_arrays(*fault.to_arrays()).specs() == by_joint  # the reset-tensordict encoding
+    assert fault.as_dict() == {"FL_knee": 1.8}  # the stuck joints only
+
+
+def test_free_joint_gets_no_torque_at_all():
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, ONE_SUBSTEP)
+    sim.reset(parse_faults(["FL_knee=free"]))
+    knee = JOINT_NAMES.index("FL_knee")
+    hip = JOINT_NAMES.index("FL_hip")
+    angles, hip_torque = [], []
+    for _ in _drive(sim, robot):
+        # PyBullet's getJointState(...)[3] cannot tell: with a zero-force motor it keeps
+        # reporting the last torque it applied. So: no torque sent, and the joint moves freely.
+        assert sim.applied_torque[knee] == 0.0
+        angles.append(robot.joint_sign[knee] * sim.p.getJointState(sim.body, sim.joints[knee])[0])
+        hip_torque.append(abs(sim.applied_torque[hip]))
+    assert max(hip_torque) > 1.0  # the other joints of the leg are driven hard
+    assert np.ptp(angles) > 0.05  # the free knee swings instead of holding
+    sim.close()
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.6])
+def test_weak_motor_never_exceeds_its_cut_limit(fraction):
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, ONE_SUBSTEP)
+    sim.reset(parse_faults([f"HR_hip=weak:{fraction}"]))
+    weak, healthy = JOINT_NAMES.index("HR_hip"), JOINT_NAMES.index("HL_hip")
+    cut = fraction * robot.torque_limit[weak]
+    peak_weak = peak_healthy = 0.0
+    for _ in _drive(sim, robot):
+        assert abs(sim.applied_torque[weak]) <= cut + 1e-9
+        peak_weak = max(peak_weak, abs(sim.applied_torque[weak]))
+        peak_healthy = max(peak_healthy, abs(sim.applied_torque[healthy]))
+    assert peak_weak == pytest.approx(cut)  # it saturates at the cut limit, so the check bites
+    assert peak_healthy > cut  # the same joint on the other side is not limited
+    sim.close()
+
+
+def test_a_joint_locked_before_swings_free_in_the_next_episode():
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, ONE_SUBSTEP)
+    sim.reset(parse_stuck(["FL_knee=2.1"]))
+    sim.reset(parse_faults(["FL_knee=free"]))  # the position motor of the lock must be gone
+    knee = JOINT_NAMES.index("FL_knee")
+    angles = []
+    for _ in _drive(sim, robot, steps=100):
+        assert sim.applied_torque[knee] == 0.0
+        angles.append(robot.joint_sign[knee] * sim.p.getJointState(sim.body, sim.joints[knee])[0])
+    assert np.abs(np.array(angles) - 2.1).max() > 0.1  # a lock would hold it within 0.01 rad
+    sim.close()
+
+
+@pytest.mark.parametrize("spec, problem", [
+    ("FL_knee=zap:1", "unknown fault kind 'zap'"),
+    ("FL_knee=free:1", "takes no value"),
+    ("HR_hip=weak", "torque fraction for HR_hip is missing"),
+    ("HR_hip=weak:0", "out of range; valid: more than 0, at most 1"),
+    ("HR_hip=weak:1.5", "out of range"),
+    ("HR_hip=weak:nan", "not a finite number"),
+])
+def test_bad_fault_texts_name_the_problem(spec, problem):
+    with pytest.raises(FaultError, match=problem):
+        parse_faults([spec])
+
+
+def test_a_joint_named_twice_is_an_error_not_an_override():
+    with pytest.raises(FaultError, match="named twice"):
+        parse_faults(["FL_knee=1.8", "FL_knee=2.0"])
+    with pytest.raises(FaultError, match="named twice"):
+        parse_faults(["FL_knee=1.8", "FL_knee=free"])
+
+
+def test_stuck_flag_refuses_other_kinds_and_points_to_fault():
+    with pytest.raises(FaultError, match="--fault FL_knee=free"):
+        parse_stuck(["FL_knee=free"])

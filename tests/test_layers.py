@@ -1,0 +1,112 @@
+"""The folder tree is the architecture: each layer imports only the layers below it (walked with ``ast``).
+
+Also: the world layer never imports torch, library code never imports an entry point
+(``pipeline/*.py``) or a recipe, and the deploy command's imports stay torch-free.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ENTRY_POINTS = {p.stem for p in (ROOT / "pipeline").glob("*.py") if p.stem != "__init__"}
+TORCH = ("torch", "tensordict", "torchrl", "onnx")
+
+# layer -> layers it may import (itself included)
+ALLOWED = {
+    "world": {"world"},
+    "cli": {"cli", "world"},
+    "modules": {"modules", "world"},
+    "transforms": {"transforms", "world"},
+    "envs": {"envs", "transforms", "world"},
+    "learn": {"learn", "envs", "transforms", "modules", "world"},
+    "evaluation": {"evaluation", "learn", "envs", "transforms", "modules", "world"},
+    "deployment": {"deployment", "evaluation", "learn", "modules", "world"},
+    "benchmarks": {"benchmarks", "deployment", "evaluation", "learn", "envs", "transforms", "modules",
+                   "world"},
+    "entry": {"cli", "benchmarks", "deployment", "evaluation", "learn", "envs", "transforms", "modules",
+              "world", "package"},
+    "recipes": {"recipes", "cli", "evaluation", "learn", "envs", "transforms", "modules", "world"},
+    "package": {"package"},
+}
+
+
+def layer_of_module(name: str) -> str | None:
+    parts = name.split(".")
+    if parts[0] in ("modules", "transforms", "recipes"):
+        return parts[0]
+    if parts[0] != "pipeline":
+        return None
+    if len(parts) == 1:
+        return "package"
+    if parts[1] in ENTRY_POINTS:
+        return "entry"
+    return parts[1]
+
+
+def layer_of_file(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    return layer_of_module(".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts))
+
+
+def imports(path: Path) -> list[tuple[int, str]]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.append((node.lineno, node.module))
+            out += [(node.lineno, f"{node.module}.{a.name}") for a in node.names]
+    return out
+
+
+FILES = sorted(p for d in ("pipeline", "modules", "transforms", "recipes") for p in (ROOT / d).rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_imports_follow_the_layers(path):
+    layer = layer_of_file(path)
+    bad = []
+    for line, name in imports(path):
+        target = layer_of_module(name)
+        if target is None:
+            if layer == "world" and name.split(".")[0] in TORCH:
+                bad.append(f"line {line}: {name} (the world layer is torch-free)")
+            continue
+        if target == "entry":
+            bad.append(f"line {line}: {name} is an entry point; library code and other entry points "
+                       "import the layers instead")
+        elif target not in ALLOWED[layer]:
+            bad.append(f"line {line}: {name} ({layer} may import {sorted(ALLOWED[layer])})")
+    assert not bad, "\n".join(bad)
+
+
+def test_top_level_of_pipeline_holds_only_entry_points():
+    assert ENTRY_POINTS == {"rollout", "evaluate", "compare", "export", "deploy", "bench"}
+    for name in ENTRY_POINTS:
+        tree = ast.parse((ROOT / "pipeline" / f"{name}.py").read_text())
+        functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
+        assert "main" in functions, name
+
+
+def test_deploy_command_imports_no_torch_transitively():
+    seen, todo, hits = set(), ["pipeline.deploy"], []
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        base = ROOT.joinpath(*name.split("."))
+        path = base.with_suffix(".py") if base.with_suffix(".py").is_file() else base / "__init__.py"
+        if not path.is_file():
+            continue
+        for line, imported in imports(path):
+            if imported.split(".")[0] in TORCH:
+                hits.append(f"{name} line {line}: {imported}")
+            elif layer_of_module(imported) is not None:
+                todo.append(imported)
+    assert not hits, "\n".join(hits)
+    assert "pipeline.deployment.loop" in seen and "pipeline.world.sim" in seen
