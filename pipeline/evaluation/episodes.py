@@ -45,11 +45,14 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     """One episode per fault, all robots stepped together in one batched env.
 
     ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)`` and
-    ``summary()`` (a list with one dict per robot); without one, Ref-Only. The loop
-    is written out (not ``env.rollout``) so that a controller sees every
-    transition, as Algorithm 2's adaptation needs. A robot's episode ends at its
-    first ``done``; the others go on.
+    ``summary()`` (a list with one dict per robot); without one, Ref-Only. A robot's
+    episode ends at its first ``done``; the others go on.
     """
+    # Why not ``env.rollout(..., break_when_any_done=False, break_when_all_done=True,
+    # callback=...)``: it resets a robot whose episode ended while the others go on, and
+    # that partial reset draws fresh observation noise for the whole batch, so the other
+    # robots' episodes (and every committed evaluation figure) would change. Here a
+    # finished robot is stepped on, unreset, and its steps after ``done`` are dropped.
     torch.manual_seed(seed)
     controller = controller or RefOnly()
     n = len(faults)

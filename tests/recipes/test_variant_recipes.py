@@ -109,8 +109,11 @@ def test_compare_builds_json_and_every_plot(runs, tmp_path):
 
     dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
     result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
-    for name in ("comparison.json", "summary.md", "fig3_bars.png", "fig4_learning.png", "fig6_boxes.png",
-                 "inference.md"):
+    from pipeline.evaluation.figures import FIGURES
+
+    files = [importlib.import_module(draw.__module__).FILE for draw in FIGURES.values()]
+    assert set(files) >= {"fig3_bars.png", "fig4_learning.png", "fig6_boxes.png"}
+    for name in ("comparison.json", "summary.md", "inference.md", *files):  # every registered figure
         assert (tmp_path / "cmp" / name).is_file(), name
     summary = (tmp_path / "cmp" / "summary.md").read_text()
     part = result["summary"]["Ref+PartSAC"]["test"]
@@ -138,6 +141,16 @@ def test_compare_reports_a_method_missing_a_task(runs, tmp_path):
     assert "MISSING for REDQ: test/HR_knee/one, test/HR_knee/two" in proc.stdout
     missing = json.loads((tmp_path / "cmp" / "comparison.json").read_text())["missing"]
     assert missing == {"REDQ": ["test/HR_knee/one", "test/HR_knee/two"]}
+
+
+def test_paths_written_into_results_are_relative_to_the_project():
+    from pipeline.evaluation.records import project_relative
+
+    inside = str(ROOT / "runs" / "comparison" / "x")
+    assert project_relative(inside) == os.path.join("runs", "comparison", "x")
+    assert project_relative("runs/comparison/x") == os.path.join("runs", "comparison", "x")
+    committed = json.loads((ROOT / "results" / "comparison-quick" / "comparison.json").read_text())
+    assert not any(os.path.isabs(d) for d in committed["run_dirs"])
 
 
 def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path):
