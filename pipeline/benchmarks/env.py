@@ -1,18 +1,5 @@
-"""Benchmarks (not timed tests).
-
-    python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
-    python -m pipeline.bench update [--json FILE]
-    python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
-
-``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
-over ``QuadrupedSim`` driven by the numpy gait (no torch) and (b) the full TorchRL
-env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
-and prints control steps/s for both and the ratio b/a (target: at least 0.85).
-The two are interleaved over several rounds and the best round of each is kept,
-so a burst of load from other processes on this shared machine hurts neither.
-``update`` and ``inference`` are described in ``pipeline.benchmarks.update`` and
-``pipeline.benchmarks.inference``.
-"""
+"""The env benchmark: a bare numpy-sim loop against the full TorchRL env, interleaved rounds, best
+of each kept; control steps/s and their ratio (target at least 0.85)."""
 
 from __future__ import annotations
 

@@ -1,18 +1,6 @@
-"""Export a meta-SAC checkpoint for deployment: three ONNX graphs and ``deploy.json``.
-
-    python -m pipeline.export --checkpoint runs/<run>/checkpoints/last.pt --out DIR
-
-* ``encoder.onnx``: ``context`` (N, transition) -> ``z_loc``, ``z_var`` (latent,), the
-  product-of-Gaussians posterior over a context of any length N >= 1;
-* ``recognizer.onnx``: ``z`` (B, latent) -> ``leg_probs`` (B, 4), softmax over FL, FR, HL, HR;
-* ``actor.onnx``: ``observation`` (B, 37), ``z`` (B, latent) -> ``action`` (B, 12), the
-  deterministic residual ``bound * tanh(loc)`` in rad.
-
-``deploy.json`` says what a controller needs besides the graphs (robot, joint order and
-convention, residual bound, PD gains, rates, filter, observation and context layouts)
-and the parity measured at export. Files are written under temporary names and
-renamed, ``deploy.json`` last, so a directory with ``deploy.json`` is complete.
-"""
+"""ONNX export of a checkpoint: the encoder, recognizer and deterministic actor graphs, their parity
+against torch measured at export, and ``deploy.json`` (what a controller needs besides the
+graphs). Written under temporary names and renamed, ``deploy.json`` last."""
 
 from __future__ import annotations
 

@@ -1,17 +1,8 @@
-"""Run exported ONNX graphs on the PyBullet robot, as on hardware (section IV-F). No torch.
-
-    python -m pipeline.deploy --onnx DIR [--stuck FL_knee=1.8 ...] [--seconds 20]
-        [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
-        [--no-noise] [--no-adapt] [--seed N] --out OUT
-
-Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
-and z, the causal Butterworth filter on the residual, linear interpolation of the
-command to the motor rate, PD at that rate. Algorithm 2 runs online: reference leg
-FL and z = 0 (the prior's mean) for ``adapt_steps`` steps, then the encoder's z from
-that context, the recognizer's injured leg and a switch to a reference leg it spares.
-Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
-``pipeline.rollout``.
-"""
+"""The deploy loop: exported ONNX graphs driving the PyBullet robot as on hardware (section IV-F),
+with no torch on the path: the RAG, the actor's residual on the noisy state and z, the
+Butterworth filter, the ramp to the motor rate, and Algorithm 2 online. ``OnnxPolicy`` checks
+a directory against its ``deploy.json``; ``run_deploy`` returns ``rollout.npz``'s arrays and
+``metrics.json``'s entries, as ``pipeline.evaluation.episodes`` does."""
 
 from __future__ import annotations
 

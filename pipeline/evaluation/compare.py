@@ -1,26 +1,7 @@
-"""Compare methods over training seeds: Figs. 3, 4 and 6 and Table V of the paper.
-
-    python -m pipeline.compare --runs runs/A runs/B ... --out DIR
-    python -m pipeline.compare --train [--recipes meta_sac part_sac ...] [--seeds 0 1 2]
-        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] --out DIR
-
-Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
-``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
-every recipe at the preset for each seed, ``--parallel`` processes at a time, and
-skips a run whose ``results.json`` exists; a run killed before it finished resumes
-from its ``checkpoints/last.pt``, so a killed comparison loses only the work since
-each run's last checkpoint. Writes into DIR:
-
-* ``comparison.json``: per method, task, split and case, MELV and MERP over training
-  seeds (median, min, max, values); the runs behind each method; what is missing;
-* ``fig3_bars.png`` (medians, min-max bars), ``fig4_learning.png`` (episode return
-  over training, mean and min-max over seeds), ``fig6_boxes.png`` (MELV and MERP per
-  stuck joint over seeds and cases);
-* ``summary.md``: the headline table (mean over cells of the medians, with the seed
-  spread of single-run means) and MELV by stuck-joint type;
-* ``inference.md`` and ``comparison.json["inference"]``: one policy step per method on
-  this CPU (Table V), measured in this run.
-"""
+"""The comparison over training seeds behind ``python -m pipeline.compare``: reading run folders,
+aggregating per method, task, split and case (median, min, max over seeds), ``summary.md``,
+``inference.md``, drawing every registered figure, and training the recipes (``train_all``,
+which skips finished runs and resumes killed ones from their last checkpoint)."""
 
 from __future__ import annotations
 

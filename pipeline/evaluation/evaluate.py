@@ -1,12 +1,7 @@
-"""Evaluate Ref-Only and Ref+MetaRL on every train and test task at Fig. 3's two cases.
-
-    python -m pipeline.evaluate --checkpoint runs/<run>/checkpoints/last.pt [--seeds 0 1 2] [--out DIR]
-
-Writes ``results.json`` (one record per task, split, case and method with MELV and
-MERP over seeds, plus the recognizer's accuracy and confusion matrix), Fig. 3-style
-bar charts (``fig3_bars.png``) and the confusion matrix (``recognizer_confusion.png``).
-Ref-Only is deterministic (the RAG reads clean contacts), so it runs once per case.
-"""
+"""Evaluation of a policy against Ref-Only on every train and test task at Fig. 3's two cases:
+MELV and MERP over evaluation seeds, the recognizer's accuracy and confusion matrix, the
+table printed and the files written (``results.json``, ``fig3_bars.png``,
+``recognizer_confusion.png``). Ref-Only is deterministic, so it runs once per case."""
 
 from __future__ import annotations
 
