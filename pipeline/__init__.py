@@ -1,4 +1,6 @@
-"""Simulator, gait math, env, CLIs and helpers of the motor-stuck locomotion library."""
+"""The motor-stuck locomotion library. The modules here are the public commands (``python -m
+pipeline.rollout``, ``.evaluate``, ``.compare``, ``.export``, ``.deploy``, ``.bench``); the layers
+below are the subpackages, one per folder (see the README, "Where things live")."""
 
 import gymnasium as _gym
 

@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 import gymnasium as gym
 import numpy as np
 
-from pipeline.world import keys  # noqa: F401  (ENV_ID re-exported)
+from pipeline.world import keys
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND, compose_command
 from pipeline.world.env_config import EnvConfig, make_gait
 from pipeline.world.faults import make_fault, parse_faults, sample_angle

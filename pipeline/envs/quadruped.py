@@ -35,7 +35,7 @@ _FLOAT_ENTRIES = keys.STATE_LAYOUT + (
     (keys.REWARD_TERMS, 6),
     (keys.REWARD, 1),
 )
-_FLAGS = (keys.UNSTABLE, "terminated", "truncated", "done")
+_FLAGS = (keys.UNSTABLE, keys.TERMINATED, keys.TRUNCATED, keys.DONE)
 
 
 class QuadrupedEnv(EnvBase):
@@ -96,7 +96,7 @@ class QuadrupedEnv(EnvBase):
             fault = (Fault.from_arrays(tensordict[keys.FAULT_KIND][i].tolist(),
                                        tensordict[keys.FAULT_VALUE][i].tolist()) if has_fault else sim.fault)
             state = sim.reset(fault, target_vel=self.config.target_vel)
-            state.update({keys.UNSTABLE: False, "terminated": False, "truncated": False, "done": False})
+            state.update(dict.fromkeys((keys.UNSTABLE, keys.TERMINATED, keys.TRUNCATED, keys.DONE), False))
             self._last[i] = state
             self._steps[i] = 0
         out = self._pack()
@@ -110,7 +110,8 @@ class QuadrupedEnv(EnvBase):
             state = sim.step(actions[i])
             terminated = bool(state["fell"])
             truncated = bool(self._steps[i] >= self.config.max_steps)
-            state.update(terminated=terminated, truncated=truncated, done=terminated or truncated)
+            state.update({keys.TERMINATED: terminated, keys.TRUNCATED: truncated,
+                          keys.DONE: terminated or truncated})
             self._last[i] = state
         return self._pack()
 

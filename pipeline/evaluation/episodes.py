@@ -66,7 +66,7 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
         td = env.step(controller.act(td))
         controller.observe(td, env)
         steps_td.append(td)
-        ended |= td["next", "done"].reshape(n)
+        ended |= td[keys.NEXT, keys.DONE].reshape(n)
         if ended.all():
             break
         td = step_mdp(td)
@@ -77,7 +77,7 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     summaries = controller.summary() or [{}] * n
     results = []
     for i in range(n):
-        done = history["next", "done"][i].reshape(-1)
+        done = history[keys.NEXT, keys.DONE][i].reshape(-1)
         steps = int(done.nonzero()[0, 0]) + 1 if done.any() else done.numel()
         data, metrics = _episode(history[i, :steps], faults[i], config)
         metrics["reference_leg"] = legs[i]
@@ -95,9 +95,9 @@ def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig,
 
 def _episode(td, fault: Fault, config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
     """The rollout arrays and metrics of one robot's episode, ``td`` of shape [steps]."""
-    nxt = td["next"]
+    nxt = td[keys.NEXT]
     arrays = {name: nxt[key].numpy() for name, key in STEP_ARRAYS.items()}
     arrays.update(q_ref=td[keys.Q_REF].numpy(), reward=nxt[keys.REWARD].numpy()[:, 0],
-                  done=nxt["done"].numpy()[:, 0], terminated=nxt["terminated"].numpy()[:, 0],
+                  done=nxt[keys.DONE].numpy()[:, 0], terminated=nxt[keys.TERMINATED].numpy()[:, 0],
                   sim_unstable=nxt[keys.UNSTABLE].numpy()[:, 0])
     return episode_record(arrays, td[keys.BASE_POS][0].numpy(), fault, config)

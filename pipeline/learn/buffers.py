@@ -13,15 +13,15 @@ from pipeline.world import keys
 # and what followed. Everything else the env publishes is dropped before storage.
 STORED_KEYS = (
     keys.OBSERVATION, keys.OBSERVATION_ACTOR, keys.ACTION, keys.CONTEXT,
-    ("next", keys.OBSERVATION), ("next", keys.OBSERVATION_ACTOR), ("next", keys.REWARD),
-    ("next", "done"), ("next", "terminated"),
+    (keys.NEXT, keys.OBSERVATION), (keys.NEXT, keys.OBSERVATION_ACTOR), (keys.NEXT, keys.REWARD),
+    (keys.NEXT, keys.DONE), (keys.NEXT, keys.TERMINATED),
 )
 
 
 def context_vector(td: TensorDictBase) -> torch.Tensor:
     """(s, a, r, s') on the actor's (noisy) observations: at deployment the encoder sees no other."""
-    return torch.cat([td[keys.OBSERVATION_ACTOR], td[keys.ACTION], td["next", keys.REWARD],
-                      td["next", keys.OBSERVATION_ACTOR]], -1)
+    return torch.cat([td[keys.OBSERVATION_ACTOR], td[keys.ACTION], td[keys.NEXT, keys.REWARD],
+                      td[keys.NEXT, keys.OBSERVATION_ACTOR]], -1)
 
 
 def transition_dim(obs_dim: int = keys.STATE_DIM, action_dim: int = 12) -> int:

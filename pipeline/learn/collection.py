@@ -39,12 +39,12 @@ def store_round(data: TensorDictBase, buffers: TaskBuffers, *, to_context: bool 
 
 def round_stats(data: TensorDictBase, task_names: list[str]) -> dict[str, float]:
     """Per-task means of r1 (MELV per step) and of the reward over one collection batch."""
-    terms = data["next", keys.REWARD_TERMS]
-    reward = data["next", keys.REWARD]
+    terms = data[keys.NEXT, keys.REWARD_TERMS]
+    reward = data[keys.NEXT, keys.REWARD]
     out = {}
     for i, name in enumerate(task_names):
         out[f"task/{name}/MELV"] = float(terms[i, :, 0].mean())
         out[f"task/{name}/reward_per_step"] = float(reward[i].mean())
     out["train/reward_per_step"] = float(reward.mean())
-    out["train/falls"] = float(data["next", "terminated"].sum())
+    out["train/falls"] = float(data[keys.NEXT, keys.TERMINATED].sum())
     return out

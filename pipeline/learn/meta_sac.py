@@ -129,12 +129,12 @@ class MetaSACLoss(nn.Module):
         z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
 
         flat = batch.reshape(-1).clone(False)
-        reward = flat.get(("next", keys.REWARD)) * self.reward_scale
-        flat.set(("next", keys.REWARD), reward)
+        reward = flat.get((keys.NEXT, keys.REWARD)) * self.reward_scale
+        flat.set((keys.NEXT, keys.REWARD), reward)
         detached = flat.clone(False)
         for td, value in ((flat, z_rows), (detached, z_rows.detach())):
             td.set(keys.Z, value)
-            td.set(("next", keys.Z), z_rows.detach())
+            td.set((keys.NEXT, keys.Z), z_rows.detach())
 
         loss_q, _ = self.sac.qvalue_v1_loss(flat)
         loss_actor, meta = self.sac.actor_loss(detached)

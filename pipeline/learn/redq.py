@@ -45,7 +45,7 @@ def _actor_listing_critic_inputs(actor: ProbabilisticActor, bound: float) -> Pro
     core = actor.module[0].module  # the ActorCore of modules.actor.make_actor
     module = TensorDictModule(_IgnoresCriticObservation(core), in_keys=[*actor.module[0].in_keys,
                               keys.OBSERVATION], out_keys=list(actor.module[0].out_keys))
-    return ProbabilisticActor(module, in_keys=["loc", "scale"], out_keys=[keys.ACTION],
+    return ProbabilisticActor(module, in_keys=[keys.LOC, keys.SCALE], out_keys=[keys.ACTION],
                               distribution_class=TanhNormal,
                               distribution_kwargs={"low": -bound, "high": bound}, return_log_prob=False,
                               default_interaction_type="random")
@@ -72,10 +72,10 @@ class REDQAgentLoss(nn.Module):
 
     def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor) -> TensorDict:
         flat = batch.reshape(-1).clone(False)
-        flat.set(("next", keys.REWARD), flat.get(("next", keys.REWARD)) * self.reward_scale)
+        flat.set((keys.NEXT, keys.REWARD), flat.get((keys.NEXT, keys.REWARD)) * self.reward_scale)
         z = torch.zeros(flat.shape[0], self.latent_dim)
         flat.set(keys.Z, z)
-        flat.set(("next", keys.Z), z)
+        flat.set((keys.NEXT, keys.Z), z)
         out = self.redq(flat)
         return TensorDict({"loss_qvalue": out["loss_qvalue"], "loss_actor": out["loss_actor"],
                            "loss_alpha": out["loss_alpha"], "alpha": out["alpha"],
