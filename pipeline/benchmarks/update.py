@@ -162,25 +162,28 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
 
 
 def bench_loop(rounds: int) -> dict:
-    """The quick preset's loop for a few rounds (updates on): env steps/s, overall and collecting."""
-    import importlib.util
+    """The quick preset's loop for a few rounds (updates on): env steps/s, overall and collecting.
+
+    The recipe runs as its own process (library code never imports a recipe), and its
+    ``results.json`` carries the frames, updates and the time of each phase."""
+    import json
     import os
+    import subprocess
     import sys
     import tempfile
 
-    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "recipes",
-                        "meta_sac.py")
-    spec = importlib.util.spec_from_file_location("meta_sac_recipe", path)
-    recipe = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = recipe  # dataclasses look their module up there
-    spec.loader.exec_module(recipe)
-    per_round = 2 * 4 * recipe.Config.steps_per_phase
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    per_round = 2 * 4 * 50  # 4 training tasks x (prior + posterior phase) x 50 steps, the quick preset
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = recipe.parse(["--preset", "quick", "--total-frames", str(per_round * rounds),
-                            "--warmup-frames", str(per_round), "--logger", "none", "--runs-dir", tmp,
-                            "--run-name", "bench", "--eval-seeds", "0", "--eval-seconds", "0.2"])
-        out = recipe.main(cfg)
-    wall = out["results"]["wall_s"]
+        cmd = [sys.executable, os.path.join(root, "recipes", "meta_sac.py"), "--preset", "quick",
+               "--total-frames", str(per_round * rounds), "--warmup-frames", str(per_round),
+               "--logger", "none",
+               "--runs-dir", tmp, "--run-name", "bench", "--eval-seeds", "0", "--eval-seconds", "0.2",
+               "--torch-threads", str(torch.get_num_threads())]
+        subprocess.run(cmd, check=True, capture_output=True, cwd=root)
+        with open(os.path.join(tmp, "bench", "results.json")) as f:
+            out = json.load(f)
+    wall = out["wall_s"]
     return {"rounds": rounds, "frames": out["frames"], "updates": out["updates"], "wall_s": wall,
             "env_steps_per_s": out["frames"] / (wall["collect"] + wall["update"]),
             "collect_steps_per_s": out["frames"] / wall["collect"],

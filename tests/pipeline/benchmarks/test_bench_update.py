@@ -30,3 +30,11 @@ def test_plain_step_trains_every_network():
     before = [p.clone() for p in plain.v_target.parameters()]
     plain.polyak()
     assert any(not torch.equal(a, b) for a, b in zip(before, plain.v_target.parameters()))
+
+
+def test_bench_loop_runs_the_recipe_as_its_own_process():
+    from pipeline.benchmarks.update import bench_loop
+
+    loop = bench_loop(1)  # one quick-preset round, updates on
+    assert loop["frames"] == 400 and loop["updates"] == 40
+    assert loop["env_steps_per_s"] > 0 and loop["updates_per_s"] > 0
