@@ -174,8 +174,7 @@ def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
     assert not (tmp_path / "runs").exists()
 
 
-@pytest.mark.parametrize("recipe", RECIPES)
-@pytest.mark.parametrize("args, expected", [
+NUMERIC_CASES = [
     (["--residual-bound", "0"], "residual-bound 0.0 is out of range; valid: more than 0"),
     (["--batch-size", "0"], "batch-size 0 is out of range; valid: more than 0"),
     (["--eval-seconds", "-3"], "eval-seconds -3.0 is out of range; valid: more than 0"),
@@ -183,14 +182,17 @@ def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
     (["--seed", "-1"], "seed -1 is out of range; valid: at least 0"),
     (["--gamma", "1.5"], "gamma 1.5 is out of range; valid: more than 0, at most 1"),
     (["--actor-hidden", "64", "0"], "actor-hidden (64, 0) is out of range; valid: more than 0"),
-])
+]
+
+
+@pytest.mark.parametrize("recipe, args, expected", [
+    (recipe, args, expected) for recipe in RECIPES for args, expected in NUMERIC_CASES
+    if hasattr(importlib.import_module(f"recipes.{recipe}").Config, args[0][2:].replace("-", "_"))])
 def test_numeric_fields_are_checked_before_anything_is_written(recipe, args, expected, tmp_path):
     from pipeline.cli import parse_config
     from pipeline.learn.validation import ConfigError
 
     module = _load(recipe)
-    if not hasattr(module.Config, args[0][2:].replace("-", "_")):
-        pytest.skip(f"{recipe} has no {args[0]}")
     argv = ["--preset", "smoke", "--runs-dir", str(tmp_path), *args]
     cfg = parse_config(module.Config, module.PRESETS, argv)
     with pytest.raises(ConfigError, match=re.escape(expected)):
