@@ -24,7 +24,6 @@ from tqdm import tqdm
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
-
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.envs.stack import find_rag, find_transform, make_env, set_reference_legs  # noqa: E402
 from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
@@ -33,9 +32,9 @@ from pipeline.learn.agent import Agent  # noqa: E402
 from pipeline.learn.buffers import TaskBuffers  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
 from pipeline.learn.collection import ZSource, make_collector, round_stats, store_round  # noqa: E402
-from pipeline.learn.logging import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
 from pipeline.learn.meta_sac import total_loss  # noqa: E402
+from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
 from pipeline.learn.validation import validate_config  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402

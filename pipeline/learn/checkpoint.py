@@ -9,7 +9,7 @@ import random
 import numpy as np
 import torch
 
-from pipeline.learn.logging import MetricLog, RunClock
+from pipeline.learn.run_log import MetricLog, RunClock
 from pipeline.world.errors import BadInput
 
 CHECKPOINT_FORMAT = "motorstuck/meta-sac/1"
