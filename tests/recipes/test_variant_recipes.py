@@ -104,14 +104,20 @@ def test_redq_trains_the_shared_actor():
     assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters()))
 
 
-def test_compare_builds_json_and_every_plot(runs, tmp_path):
+def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
     from pipeline.evaluation.compare import compare
-
-    dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
-    result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
     from pipeline.evaluation.figures import FIGURES
 
-    files = [importlib.import_module(draw.__module__).FILE for draw in FIGURES.values()]
+    def extra(comparison, out_dir):  # a figure added as README's "How to add a figure" says
+        methods = ",".join(comparison.result["methods"])
+        (Path(out_dir) / "extra.png").write_bytes(f"drawn for {methods}".encode())
+        return "extra.png"
+
+    monkeypatch.setitem(FIGURES, "extra", extra)
+    dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
+    result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
+    files = [importlib.import_module(draw.__module__).FILE for key, draw in FIGURES.items() if key != "extra"]
+    assert (tmp_path / "cmp" / "extra.png").read_bytes().startswith(b"drawn for Ref-Only")
     assert set(files) >= {"fig3_bars.png", "fig4_learning.png", "fig6_boxes.png"}
     for name in ("comparison.json", "summary.md", "inference.md", *files):  # every registered figure
         assert (tmp_path / "cmp" / name).is_file(), name

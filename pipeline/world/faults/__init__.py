@@ -15,7 +15,7 @@ from pipeline.world.faults.fault import (
     parse_faults,
     parse_stuck,
 )
-from pipeline.world.faults.registry import FAULT_KINDS, KIND_CODES
+from pipeline.world.faults.registry import FAULT_KINDS, kind_code
 from pipeline.world.faults.tasks import (
     CASES,
     CURRICULUM,
@@ -34,7 +34,8 @@ from pipeline.world.faults.tasks import (
 )
 
 __all__ = ["CASES", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS", "FORWARD_TEST",
-           "FORWARD_TRAIN", "KIND_CODES", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault",
+           "FORWARD_TRAIN", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault",
            "FaultError", "FaultKind", "case_fault", "check_joint", "curriculum_range", "joint_kind",
+           "kind_code",
            "level_for_progress", "make_fault", "parse_faults", "parse_stuck", "reference_leg_avoiding",
            "sample_angle", "uninjured_reference_leg"]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.world.faults.base import Actuation, FaultError
-from pipeline.world.faults.registry import FAULT_KINDS, KIND_CODES
+from pipeline.world.faults.registry import FAULT_KINDS, kind_code
 from pipeline.world.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
 
 MAX_STUCK = 6
@@ -46,13 +46,13 @@ class Fault:
 
     @property
     def stuck_mask(self) -> np.ndarray:
-        return self._vectors()[0] == KIND_CODES[STUCK]
+        return self._vectors()[0] == kind_code(STUCK)
 
     @property
     def angle_vector(self) -> np.ndarray:
         """Stuck angles by joint (0 elsewhere)."""
         code, value = self._vectors()
-        return np.where(code == KIND_CODES[STUCK], value, 0.0)
+        return np.where(code == kind_code(STUCK), value, 0.0)
 
     @property
     def injured_legs(self) -> tuple[str, ...]:
@@ -80,7 +80,7 @@ class Fault:
         code, value = np.zeros(NUM_JOINTS, dtype=np.int64), np.zeros(NUM_JOINTS)
         for joint, v, kind in zip(self.joints, self.values, self.kinds):
             i = JOINT_NAMES.index(joint)
-            code[i], value[i] = KIND_CODES[kind], v
+            code[i], value[i] = kind_code(kind), v
         return code, value
 
     def to_arrays(self) -> tuple[np.ndarray, np.ndarray]:

@@ -13,4 +13,8 @@ FAULT_KINDS: dict[str, FaultKind] = {kind.name: kind for kind in (
     Free(),
     Weak(),
 )}
-KIND_CODES = {name: i + 1 for i, name in enumerate(FAULT_KINDS)}
+
+
+def kind_code(name: str) -> int:
+    """The ``keys.FAULT_KIND`` code of a registered kind (its place in ``FAULT_KINDS`` + 1)."""
+    return list(FAULT_KINDS).index(name) + 1

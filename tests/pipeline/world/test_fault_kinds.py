@@ -98,3 +98,29 @@ def test_a_joint_named_twice_is_an_error_not_an_override():
 def test_stuck_flag_refuses_other_kinds_and_points_to_fault():
     with pytest.raises(FaultError, match="--fault FL_knee=free"):
         parse_stuck(["FL_knee=free"])
+
+
+def test_a_new_kind_is_one_class_plus_one_registry_entry(monkeypatch):
+    """What README's "How to add a fault kind" promises: parsing, the reset encoding and the
+    sim take a kind registered at the end of ``FAULT_KINDS`` with nothing else changed."""
+    from pipeline.world.faults import FaultKind
+    from pipeline.world.faults.base import finite_number
+
+    class Offset(FaultKind):  # an encoder offset: the joint starts (and is held) displaced
+        name = "offset"
+        value_help = "angle offset (rad)"
+
+        def parse_value(self, joint, text):
+            return finite_number(text, "offset", joint, f"{joint}=offset:0.1")
+
+        def apply(self, actuation, index, value):
+            actuation.start_q[index] += value
+
+    monkeypatch.setitem(FAULT_KINDS, "offset", Offset())
+    fault = parse_faults(["FL_hip=offset:0.2", "FR_knee=free"])
+    assert Fault.from_arrays(*fault.to_arrays()).specs() == ["FL_hip=offset:0.2", "FR_knee=free"]
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, SimConfig(settle_time=0.0))
+    sim.reset(fault)
+    assert sim.q_hold[JOINT_NAMES.index("FL_hip")] == pytest.approx(robot.standing_pose[1] + 0.2)
+    sim.close()
