@@ -21,7 +21,7 @@ import pybullet_data
 from pybullet_utils import bullet_client
 
 from pipeline.world import keys
-from pipeline.world.faults import Fault
+from pipeline.world.faults import Actuation, Fault
 from pipeline.world.rewards import RewardParams, reward_terms, total_reward
 from pipeline.world.robots import NUM_JOINTS, RobotSpec
 
@@ -88,9 +88,7 @@ class QuadrupedSim:
         self.rng = np.random.default_rng(seed)
         self._build()
         self.fault = Fault()
-        self.driven, self.locked = np.ones(NUM_JOINTS, dtype=bool), np.zeros(NUM_JOINTS, dtype=bool)
-        self.torque_limit = np.array(robot.torque_limit, dtype=np.float64)
-        self._tau = np.zeros(NUM_JOINTS)
+        self._actuate(self.fault.actuation(robot))
         self.target_vel = np.zeros(2)
         self.target_yaw = 0.0
 
@@ -159,9 +157,7 @@ class QuadrupedSim:
         self.fault = fault
         self.target_vel = np.asarray(target_vel, dtype=np.float64)
         self.target_yaw = float(target_yaw)
-        act = fault.actuation(robot)
-        self.driven, self.locked, self.torque_limit = act.driven, act.locked, act.torque_limit
-        self.q_hold = act.start_q
+        self._actuate(fault.actuation(robot))
         p.resetBasePositionAndOrientation(self.body, [0, 0, robot.base_height], [0, 0, 0, 1])
         p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0])
         q_urdf = robot.to_urdf(self.q_hold)
@@ -177,7 +173,6 @@ class QuadrupedSim:
                 p.setJointMotorControl2(self.body, j, pybullet.POSITION_CONTROL, targetPosition=qj,
                                         targetVelocity=0.0, force=STUCK_FORCE, positionGain=1.0,
                                         velocityGain=1.0)
-        self._driven_joints = [j for j, d in zip(self.joints, self.driven) if d]
         for _ in range(int(self.config.settle_time * self.config.sim_hz)):
             self._substep(self.q_hold)
         self.t = 0.0
@@ -187,6 +182,14 @@ class QuadrupedSim:
         out[keys.REWARD_TERMS] = np.zeros(6)
         out[keys.REWARD] = 0.0
         return out
+
+    def _actuate(self, act: Actuation) -> None:
+        """How the motors act from now on: the hot loop reads these, and ``applied_torque``
+        is zero until the first substep."""
+        self.driven, self.locked, self.torque_limit, self.q_hold = (act.driven, act.locked,
+                                                                    act.torque_limit, act.start_q)
+        self._driven_joints = [j for j, d in zip(self.joints, self.driven) if d]
+        self._tau = np.zeros(int(self.driven.sum()))
 
     def _substep(self, q_cmd: np.ndarray) -> float:
         """One PD substep; returns |tau * qdot| * dt summed over the driven joints (J)."""

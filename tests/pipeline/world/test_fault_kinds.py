@@ -124,3 +124,10 @@ def test_a_new_kind_is_one_class_plus_one_registry_entry(monkeypatch):
     sim.reset(fault)
     assert sim.q_hold[JOINT_NAMES.index("FL_hip")] == pytest.approx(robot.standing_pose[1] + 0.2)
     sim.close()
+
+
+def test_applied_torque_is_zero_before_the_first_substep_of_an_episode():
+    sim = QuadrupedSim(make_robot("a1"), SimConfig(settle_time=0.0))
+    sim.reset(parse_faults(["FL_knee=free", "FR_hip=-1.0"]))  # 10 driven joints, none stepped yet
+    assert np.array_equal(sim.applied_torque, np.zeros(12))
+    sim.close()
