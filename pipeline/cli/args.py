@@ -7,7 +7,7 @@ import math
 import sys
 
 from pipeline.world.errors import BadInput
-from pipeline.world.faults import FAULT_KINDS, Fault, parse_faults
+from pipeline.world.faults import FAULT_KINDS, Fault, check_stuck_only, parse_faults
 from pipeline.world.robots import ROBOTS, RobotSpec, make_robot
 
 EXIT_BAD_INPUT = 2
@@ -69,7 +69,5 @@ def add_fault_args(parser: argparse.ArgumentParser) -> None:
 
 
 def fault_from_args(args, robot: RobotSpec | None = None) -> Fault:
-    from pipeline.world.faults import parse_stuck
-
-    parse_stuck(args.stuck)  # refuses --stuck FL_knee=free with a pointer to --fault
+    check_stuck_only(args.stuck)  # refuses --stuck FL_knee=free with a pointer to --fault
     return parse_faults([*args.stuck, *args.fault], robot)

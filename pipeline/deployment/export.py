@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from pipeline.deployment.loop import FORMAT, session
+from pipeline.evaluation.records import project_relative
 from pipeline.learn.buffers import transition_dim
 from pipeline.world import keys
 from pipeline.world.command_filter import FilterConfig
@@ -93,7 +94,7 @@ def deploy_config(agent, robot, run_config: dict, checkpoint: str) -> dict:
     bound = float(run_config["residual_bound"])
     return {
         "format": FORMAT, "opset": OPSET, "torch": torch.__version__, "onnxruntime": ort.__version__,
-        "checkpoint": os.path.abspath(checkpoint), "run": run_config.get("run_name"),
+        "checkpoint": project_relative(checkpoint), "run": run_config.get("run_name"),
         "robot": robot.name,
         "joint_names": list(JOINT_NAMES),
         "joint_convention": ("paper: standing at ab 0, hip -0.9, knee 1.8 rad; "

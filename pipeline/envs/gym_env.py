@@ -37,7 +37,7 @@ class MotorStuckQuadrupedEnv(gym.Env):
         self.robot = make_robot(robot, urdf)
         self.config = EnvConfig(sim=SimConfig(terrain=terrain), episode_seconds=episode_seconds,
                                 speed=speed, heading=heading)
-        self.fixed = parse_faults([*(f"{j}={a}" for j, a in (stuck or {}).items()), *faults], self.robot)
+        self.fixed = self._fault(stuck or {}, faults)
         self.tasks, self.level = tuple(tasks), level
         self.sim = QuadrupedSim(self.robot, self.config.sim)
         self.gait = make_gait(self.robot, self.config, ref_leg=ref_leg)
@@ -46,6 +46,10 @@ class MotorStuckQuadrupedEnv(gym.Env):
         self.observation_space = gym.spaces.Dict(
             {k: box(n) for k, n in keys.STATE_LAYOUT} | {keys.Q_REF: box(12)})
         self.action_space = gym.spaces.Box(-residual_bound, residual_bound, (12,), np.float32)
+
+    def _fault(self, stuck: Mapping[str, float], faults: Sequence[str]):
+        """``{joint: angle}`` and fault texts as one validated fault (a joint named twice fails)."""
+        return parse_faults([*(f"{j}={a}" for j, a in stuck.items()), *faults], self.robot)
 
     def _obs(self, state: dict) -> dict[str, np.ndarray]:
         obs = {k: np.asarray(state[k], dtype=np.float32) for k, _ in keys.STATE_LAYOUT}
@@ -56,8 +60,7 @@ class MotorStuckQuadrupedEnv(gym.Env):
         super().reset(seed=seed)
         options = options or {}
         if "stuck" in options or "faults" in options:
-            specs = [f"{j}={a}" for j, a in options.get("stuck", {}).items()]
-            fault = parse_faults([*specs, *options.get("faults", ())], self.robot)
+            fault = self._fault(options.get("stuck", {}), options.get("faults", ()))
         elif self.tasks:
             joint = self.tasks[int(self.np_random.integers(len(self.tasks)))]
             fault = make_fault({joint: sample_angle(joint, self.level, self.np_random)}, self.robot)

@@ -32,10 +32,9 @@ class Adaptive:
         self.actor = agent.deterministic_actor()
 
     def reset(self, env) -> None:
-        self.rag = find_rag(env)
-        self.has_rag = self.rag is not None
+        self.rag = find_rag(env)  # None without a RAG (NoRef): nothing to switch
         n = env.batch_size.numel()
-        for i in range(n if self.has_rag else 0):
+        for i in range(n if self.rag is not None else 0):
             self.rag.set_reference_leg("FL", index=i)  # Algorithm 2, line 2
         self.z = torch.zeros(n, self.agent.config.latent_dim)
         self.context: list[torch.Tensor] = []
@@ -57,13 +56,13 @@ class Adaptive:
         loc, _ = self.agent.posterior(context)
         self.z = loc
         self.predicted = [self.agent.injured_leg(z) for z in loc]
-        if self.switch_reference and self.has_rag:
+        if self.switch_reference and self.rag is not None:
             for i, leg in enumerate(self.predicted):
                 self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
 
     def summary(self) -> list[dict]:
         n = len(self.z)
-        legs = self.rag.reference_legs if self.has_rag else [None] * n
+        legs = self.rag.reference_legs if self.rag is not None else [None] * n
         if not self.use_context:
             return [{"reference_leg": leg} for leg in legs]
         out = []

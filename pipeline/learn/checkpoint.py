@@ -70,5 +70,5 @@ def load_checkpoint(path: str) -> dict:
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise CheckpointError(f"checkpoint {path} is not a meta-SAC checkpoint of this project "
-                       f"(format {found!r}, expected {CHECKPOINT_FORMAT!r})")
+                              f"(format {found!r}, expected {CHECKPOINT_FORMAT!r})")
     return payload

@@ -11,6 +11,7 @@ from pipeline.world.faults.fault import (
     STUCK,
     Fault,
     check_joint,
+    check_stuck_only,
     make_fault,
     parse_faults,
     parse_stuck,
@@ -34,8 +35,7 @@ from pipeline.world.faults.tasks import (
 )
 
 __all__ = ["CASES", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS", "FORWARD_TEST",
-           "FORWARD_TRAIN", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault",
-           "FaultError", "FaultKind", "case_fault", "check_joint", "curriculum_range", "joint_kind",
-           "kind_code",
-           "level_for_progress", "make_fault", "parse_faults", "parse_stuck", "reference_leg_avoiding",
-           "sample_angle", "uninjured_reference_leg"]
+           "FORWARD_TRAIN", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault", "FaultError",
+           "FaultKind", "case_fault", "check_joint", "check_stuck_only", "curriculum_range",
+           "joint_kind", "kind_code", "level_for_progress", "make_fault", "parse_faults", "parse_stuck",
+           "reference_leg_avoiding", "sample_angle", "uninjured_reference_leg"]

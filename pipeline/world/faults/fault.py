@@ -46,12 +46,12 @@ class Fault:
 
     @property
     def stuck_mask(self) -> np.ndarray:
-        return self._vectors()[0] == kind_code(STUCK)
+        return self.to_arrays()[0] == kind_code(STUCK)
 
     @property
     def angle_vector(self) -> np.ndarray:
         """Stuck angles by joint (0 elsewhere)."""
-        code, value = self._vectors()
+        code, value = self.to_arrays()
         return np.where(code == kind_code(STUCK), value, 0.0)
 
     @property
@@ -76,17 +76,14 @@ class Fault:
             FAULT_KINDS[kind].apply(act, JOINT_NAMES.index(joint), value)
         return act
 
-    def _vectors(self) -> tuple[np.ndarray, np.ndarray]:
+    def to_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(kind code per joint, int64; value per joint, float64): the ``keys.FAULT_KIND`` /
+        ``keys.FAULT_VALUE`` encoding that carries a fault through a reset tensordict."""
         code, value = np.zeros(NUM_JOINTS, dtype=np.int64), np.zeros(NUM_JOINTS)
         for joint, v, kind in zip(self.joints, self.values, self.kinds):
             i = JOINT_NAMES.index(joint)
             code[i], value[i] = kind_code(kind), v
         return code, value
-
-    def to_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(kind code per joint, int64; value per joint, float64): the ``keys.FAULT_KIND`` /
-        ``keys.FAULT_VALUE`` encoding that carries a fault through a reset tensordict."""
-        return self._vectors()
 
     @classmethod
     def from_arrays(cls, code: Iterable[int], value: Iterable[float]) -> Fault:
@@ -148,12 +145,17 @@ def parse_faults(specs: Iterable[str], robot: RobotSpec | None = None) -> Fault:
     return make_fault(items, robot)
 
 
-def parse_stuck(specs: Iterable[str], robot: RobotSpec | None = None) -> Fault:
-    """``["FL_knee=1.8", ...]``: stuck joints only (the ``--stuck`` flag)."""
-    specs = list(specs)
+def check_stuck_only(specs: Iterable[str]) -> None:
+    """``FaultError`` for a text naming a kind other than stuck (the ``--stuck`` flag's rule)."""
     for spec in specs:
         kind = spec.partition("=")[2].partition(":")[0]
         if kind in FAULT_KINDS and kind != STUCK:
             raise FaultError(f"--stuck takes JOINT=ANGLE, got {spec!r}; valid: --fault {spec} for a "
                              f"{kind} joint")
+
+
+def parse_stuck(specs: Iterable[str], robot: RobotSpec | None = None) -> Fault:
+    """``["FL_knee=1.8", ...]``: stuck joints only (the ``--stuck`` flag)."""
+    specs = list(specs)
+    check_stuck_only(specs)
     return parse_faults(specs, robot)
