@@ -1,7 +1,8 @@
 """Benchmarks (not timed tests).
 
     python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
-    python -m pipeline.bench update [--json FILE]
+    python -m pipeline.bench update [--threads N] [--no-compile] [--json FILE]
+    python -m pipeline.bench loop [--robot a1|lite3] [--rounds N] [--no-ray] [--json FILE]
     python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
 
 ``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
@@ -10,12 +11,13 @@ env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
 and prints control steps/s for both and the ratio b/a (target: at least 0.85).
 The two are interleaved over several rounds and the best round of each is kept,
 so a burst of load from other processes on this shared machine hurts neither.
-``update`` and ``inference`` are described in ``pipeline.benchmarks.update`` and
-``pipeline.benchmarks.inference``.
+``update``, ``loop`` and ``inference`` are described in ``pipeline.benchmarks.update``,
+``pipeline.benchmarks.loop`` and ``pipeline.benchmarks.inference``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -26,21 +28,28 @@ from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fa
 
 
 def bench_update_cli(args) -> dict:
-    from pipeline.benchmarks.update import bench_loop, bench_update
+    from pipeline.benchmarks.update import bench_update
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(args.threads)
     result = bench_update(batch=args.batch_size, context=args.context_batch_size, steps=args.steps,
-                          rounds=args.rounds)
+                          rounds=args.rounds, compile=args.compile)
     print(f"meta-SAC gradient step, {result['tasks']} tasks x batch {result['batch_size']} "
-          f"(context {result['context_batch_size']}), Table II networks: project "
-          f"{result['project_ms']:.1f} ms, plain torch {result['plain_ms']:.1f} ms, "
+          f"(context {result['context_batch_size']}), Table II networks, {args.threads} torch threads: "
+          f"project {result['project_ms']:.1f} ms, plain torch {result['plain_ms']:.1f} ms, "
           f"ratio {result['ratio']:.3f} (target <= 1.15)", flush=True)
-    if args.loop_rounds > 0:
-        result["loop"] = bench_loop(args.loop_rounds)
-        loop = result["loop"]
-        print(f"quick-preset loop: {loop['env_steps_per_s']:.1f} env steps/s overall "
-              f"({loop['collect_steps_per_s']:.1f} while collecting), "
-              f"{loop['updates_per_s']:.1f} gradient steps/s while updating")
+    for name, label in (("project_fused_adam", "fused Adam"), ("project_compiled", "compiled + fused Adam")):
+        if f"{name}_ms" in result:
+            print(f"  {label}: {result[f'{name}_ms']:.1f} ms ({result[f'{name}_vs_project']:.2f}x of eager "
+                  f"with torch's default Adam; first 3 calls {result['warmup_s'][name]:.1f} s)", flush=True)
+    return result
+
+
+def bench_loop_cli(args) -> dict:
+    from pipeline.benchmarks.loop import CASES, bench_loop, report
+
+    cases = [c for c in CASES if c[0] != "ray"] if args.no_ray else CASES
+    result = bench_loop(robot_from_args(args), rounds=args.rounds, cases=cases, urdf=args.urdf)
+    print(report(result))
     return result
 
 
@@ -71,9 +80,15 @@ def main(argv: list[str] | None = None) -> int:
                      help="interleaved rounds; each side keeps its best (the host is shared and noisy)")
     upd.add_argument("--batch-size", type=int, default=256)
     upd.add_argument("--context-batch-size", type=int, default=64)
-    upd.add_argument("--loop-rounds", type=int, default=6,
-                     help="rounds of the quick preset's loop to time for env steps/s (0: skip)")
+    upd.add_argument("--threads", type=int, default=2, help="torch intra-op threads of the learner")
+    upd.add_argument("--compile", action=argparse.BooleanOptionalAction, default=True,
+                     help="also time the torch.compile'd objective (about 30 s of compilation)")
     upd.add_argument("--json", default=None, help="also write the figures to this file")
+    loop = sub.add_parser("loop", help="the quick preset's training loop with each collector")
+    add_robot_args(loop)
+    loop.add_argument("--rounds", type=int, default=30, help="collection rounds per collector")
+    loop.add_argument("--no-ray", action="store_true", help="leave the ray case out")
+    loop.add_argument("--json", default=None, help="also write the figures to this file")
     inf = sub.add_parser("inference", help="latency of one control step: onnxruntime vs eager torch")
     inf.add_argument("--checkpoint", default=None, help="a meta-SAC checkpoint (default: untrained networks)")
     inf.add_argument("--networks", default="quick", help="without --checkpoint: quick or paper sizes")
@@ -82,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     inf.add_argument("--json", default=None, help="also write the figures to this file")
     args = parser.parse_args(argv)
     try:
-        if args.steps <= 0 or args.rounds <= 0:
+        if getattr(args, "steps", 1) <= 0 or args.rounds <= 0:
             raise CliError("--steps and --rounds must be positive integers")
         if args.what == "env":
             if min(args.num_envs) <= 0:
@@ -90,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
             result = bench_env(args, robot_from_args(args))
         elif args.what == "update":
             result = bench_update_cli(args)
+        elif args.what == "loop":
+            result = bench_loop_cli(args)
         else:
             result = bench_inference_cli(args)
     except BAD_INPUT as err:

@@ -3,13 +3,20 @@
     python recipes/meta_sac.py [--preset smoke|quick|paper] [--any-field VALUE ...]
 
 Bill of materials: config -> env (sim + FaultInjection + ObservationNoise + RAGResidual,
-one robot per training task) -> modules -> loss -> collector -> per-task buffers ->
-optimizers -> the loop -> evaluation.
+one robot per training task) -> modules -> loss -> optimizers -> per-task buffers ->
+round source (the collector) -> the loop -> evaluation.
+
+Collectors: ``--collector sync`` runs each round here, phase after phase. ``multiprocess``
+(the quick preset's default) and ``ray`` collect whole rounds in ``--num-workers`` worker
+processes or Ray actors while the learner updates: a worker's policy (weights, curriculum
+level) lags the learner by at most one round, and the learner routes each round to the
+buffers of its own robots' tasks.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import os
 import sys
@@ -18,31 +25,30 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from tensordict.nn import TensorDictSequential
 from tqdm import tqdm
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.envs.stack import find_rag, find_transform, make_env, set_reference_legs  # noqa: E402
+from pipeline.envs.stack import env_for_share  # noqa: E402
 from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
 from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
 from pipeline.learn.agent import Agent  # noqa: E402
 from pipeline.learn.buffers import TaskBuffers  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
-from pipeline.learn.collection import ZSource, make_collector, round_stats, store_round  # noqa: E402
+from pipeline.learn.collection import make_rounds, round_stats  # noqa: E402
 from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
-from pipeline.learn.meta_sac import total_loss  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
+from pipeline.learn.update import make_update_step  # noqa: E402
 from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.learn.workers import CollectorError  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
 from pipeline.world.robots import LEGS, make_robot  # noqa: E402
 from pipeline.world.sim import SimConfig  # noqa: E402
-from transforms import FaultInjection  # noqa: E402
 
 
 @dataclass
@@ -138,9 +144,21 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 20
     """Rounds between checkpoints (and at the end)."""
+    adam: str = "fused"
+    """Adam's implementation: default (torch's choice), foreach or fused (pipeline.bench update)."""
+    compile: bool = False
+    """torch.compile the loss's forward (pipeline.bench update measures eager against compiled)."""
+    collector: str = "multiprocess"
+    """sync (rounds in this process, one phase after the other), multiprocess (rounds in
+    worker processes while the learner updates) or ray (the same on Ray actors)."""
+    num_workers: int = 1
+    """Collection workers for multiprocess and ray; each runs a contiguous share of the robots."""
+    ray_address: str | None = None
+    """A running Ray cluster to collect on (``ray start --head`` prints it); none starts a local one."""
     torch_threads: int = 0
-    """Torch intra-op threads; 0 means min(2, CPU count). Give 1 per process when several
-    trainings share a 2-core machine: 2 threads each there ran 10x slower (spin-waits)."""
+    """The learner's torch intra-op threads; 0 means min(2, CPU count) minus one per
+    collection worker (at least 1). Give 1 per process when several trainings share a
+    2-core machine: 2 threads each there ran 10x slower (spin-waits)."""
     logger: str = "wandb"
     """wandb (offline when no WANDB_API_KEY), csv or none."""
     runs_dir: str = "runs"
@@ -155,7 +173,7 @@ PRESETS = {
                   batch_size=16, context_batch_size=8, buffer_size=2_000, context_capacity=40,
                   encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32,),
                   critic_hidden=(32,), adapt_steps=10, eval_seeds=(0,), eval_seconds=1.0,
-                  episode_seconds=2.0, checkpoint_every=2, logger="none"),
+                  episode_seconds=2.0, checkpoint_every=2, logger="none", collector="sync"),
     "quick": {},
     "paper": dict(total_frames=2_000_000, buffer_size=1_000_000, updates_per_round=400,
                   warmup_frames=20_000, batch_size=256,
@@ -173,7 +191,9 @@ def main(cfg: Config) -> dict:
     state = load_checkpoint(cfg.resume) if cfg.resume else None  # a bad file fails before any write
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
-    torch.set_num_threads(cfg.torch_threads or max(1, min(2, os.cpu_count() or 1)))
+    workers = cfg.num_workers if cfg.collector != "sync" else 0
+    threads = cfg.torch_threads or max(1, min(2, os.cpu_count() or 1) - workers)
+    torch.set_num_threads(threads)
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
     tasks = list(splits["train"]) if cfg.train_tasks == "train" else [t for s in splits.values() for t in s]
@@ -193,10 +213,9 @@ def main(cfg: Config) -> dict:
                         speed=cfg.speed, heading=heading)
     ref_legs = ([reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
                 if per_robot and cfg.use_context else ["FL"] * n)
-    env = make_env(robot, env_cfg, tasks=tasks, per_env=per_robot, level=0, num_envs=n,
-                   residual=cfg.residual, residual_bound=cfg.residual_bound, ref_leg=ref_legs, seed=cfg.seed)
-    faults, rag = find_transform(env, FaultInjection), find_rag(env)
-    switch_prior = cfg.prior_reference == "FL"  # validated: only with a RAG
+    share_env = functools.partial(env_for_share, robot=robot, config=env_cfg, tasks=tasks, per_env=per_robot,
+                                  ref_legs=ref_legs, seed=cfg.seed, level=0, residual=cfg.residual,
+                                  residual_bound=cfg.residual_bound)
     legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
@@ -205,75 +224,72 @@ def main(cfg: Config) -> dict:
     agent = Agent(spec.agent_config())
     loss = make_loss(cfg, agent)
     target_updater = loss.target_updater(cfg.tau)
-    optimizer = make_optimizer(loss, agent.actor, lr=cfg.lr, actor_lr=cfg.actor_lr)
+    optimizer = make_optimizer(loss, agent.actor, lr=cfg.lr, actor_lr=cfg.actor_lr, adam=cfg.adam)
+    update = make_update_step(loss, optimizer, target_updater, compile=cfg.compile)
 
-    # Collector (z first, then the actor) and per-task buffers.
-    z_source = ZSource(n, cfg.latent_dim)
-    collector = make_collector(env, TensorDictSequential(z_source, agent.actor), n, cfg.steps_per_phase)
-    batches = iter(collector)
+    # Per-task buffers and the round source: the collector with z first, then the actor.
     buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
                           batch_size=cfg.batch_size, context_batch_size=cfg.context_batch_size)
+    source = make_rounds(cfg.collector, share_env, agent, num_robots=n, num_workers=cfg.num_workers,
+                         steps_per_phase=cfg.steps_per_phase, context_batch_size=cfg.context_batch_size,
+                         use_context=cfg.use_context, switch_prior=cfg.prior_reference == "FL",
+                         ref_legs=ref_legs, learner_threads=threads, seed=cfg.seed,
+                         ray_address=cfg.ray_address)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
-    frames, rounds, updates = (restore(state, parts, faults=faults, log=log, timer=timer)
+    frames, rounds, updates = (restore(state, parts, faults=source.curriculum, log=log, timer=timer)
                                if state is not None else (0, 0, 0))
 
     def checkpoint(path: str) -> None:
         counters = {"frames": frames, "rounds": rounds, "updates": updates}
-        save_checkpoint(path, snapshot(parts, counters, faults=faults, log=log, timer=timer,
+        save_checkpoint(path, snapshot(parts, counters, faults=source.curriculum, log=log, timer=timer,
                                        config=dataclasses.asdict(cfg), run_name=name))
 
     frames_per_round = 2 * n * cfg.steps_per_phase
     total_rounds = -(-cfg.total_frames // frames_per_round)
+    last_path = os.path.join(run_dir, "checkpoints", "last.pt")
     bar = tqdm(total=total_rounds, initial=rounds, desc=f"{cfg.recipe} rounds", dynamic_ncols=True)
-    first_losses = None
+    first_losses, owed = None, 0.0
     while rounds < total_rounds:
-        faults.set_level(level_for_progress(frames / cfg.total_frames))  # Table IV curriculum
-        with timer("collect"):
-            for task in range(n):  # Algorithm 1, line 4
-                buffers.start_round(task)
-            if cfg.use_context:
-                z_source.z.copy_(torch.randn(n, cfg.latent_dim))  # z from the prior
-                if switch_prior:
-                    set_reference_legs(rag, ["FL"] * n)
-            store_round(next(batches), buffers)
-            if cfg.use_context:
-                if switch_prior:
-                    set_reference_legs(rag, ref_legs)
-                with torch.no_grad():
-                    context = buffers.sample_context()
-                    loc, var = agent.posterior(context)
-                z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
-            data = next(batches)
-            store_round(data, buffers)
-        frames += frames_per_round
-        rounds += 1
-        stats = round_stats(data, robots)
-        if frames >= cfg.warmup_frames:
+        started = time.perf_counter()
+        source.set_level(level_for_progress(frames / cfg.total_frames))  # Table IV curriculum
+        try:
+            source.publish()
+            with timer("collect"):  # with workers: the time the learner waited for a round
+                got, data, robots_in = source.collect(buffers)
+        except CollectorError as err:
+            bar.close()
+            checkpoint(last_path)
+            source.shutdown()
+            raise CollectorError(f"{err}; the learner's state at round {rounds} is in {last_path}; "
+                                 f"continue with --resume {last_path}") from None
+        frames += got
+        stats = round_stats(data, [robots[r] for r in robots_in])
+        if frames >= cfg.warmup_frames and buffers.ready(1):
+            owed += cfg.updates_per_round * got / frames_per_round  # the preset's update ratio
             with timer("update"):
-                for _ in range(cfg.updates_per_round):
+                for _ in range(int(owed)):
                     batch, context = buffers.sample()
-                    losses = loss(batch, context, legs)
-                    optimizer.zero_grad()
-                    total_loss(losses, actor=updates >= cfg.actor_warmup_updates).backward()
-                    optimizer.step()
-                    target_updater.step()
+                    losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates)
                     updates += 1
-            first_losses = first_losses or {k: float(v) for k, v in losses.items()}
-            stats.update({f"train/{k}": float(v) for k, v in losses.items()})
+            owed -= int(owed)
+            first_losses = first_losses or {k: float(v.detach()) for k, v in losses.items()}
+            stats.update({f"train/{k}": float(v.detach()) for k, v in losses.items()})
         totals = timer.totals
         stats.update({"time/collect_s": totals.get("collect", 0.0),
                       "time/update_s": totals.get("update", 0.0),
-                      "time/updates": updates, "train/curriculum_level": faults.level})
+                      "time/updates": updates, "train/curriculum_level": source.curriculum.level})
         log.log(stats, frames)
-        bar.update(1)
-        bar.set_postfix(level=faults.level, reward=f"{stats['train/reward_per_step']:.2f}",
+        done, rounds = rounds, frames // frames_per_round
+        bar.update(rounds - done)
+        bar.set_postfix(level=source.curriculum.level, reward=f"{stats['train/reward_per_step']:.2f}",
                         q=f"{stats.get('train/loss_qvalue', float('nan')):.3f}")
-        if rounds % cfg.checkpoint_every == 0 or rounds == total_rounds:
-            checkpoint(os.path.join(run_dir, "checkpoints", "last.pt"))
+        timer.add("train", time.perf_counter() - started)  # the loop's wall time
+        if rounds // cfg.checkpoint_every > done // cfg.checkpoint_every or rounds >= total_rounds:
+            checkpoint(last_path)
     bar.close()
-    collector.shutdown()
+    source.shutdown()
     log.write_csv(os.path.join(run_dir, "metrics.csv"))
     plot_learning_curves(log.history, robots, os.path.join(run_dir, "learning_curves.png"),
                          f"{cfg.method} on {robot.name}, seed {cfg.seed}")

@@ -30,7 +30,8 @@ class FaultInjection(Transform):
     choice travels to the simulator in the reset tensordict (``keys.FAULT_KIND`` /
     ``keys.FAULT_VALUE``, read by the env); a fixed fault may be of any registered kind
     (``parse_faults(["FL_knee=free"])``). Every output carries ``task_id``, and the
-    current faults are in ``self.faults`` (one per robot). Per-step outputs stay
+    current faults are in ``self.faults`` (one per robot). A ``keys.CURRICULUM_LEVEL``
+    entry in a step's input sets the level (how a worker process follows the learner). Per-step outputs stay
     lean on purpose: each extra key costs TorchRL time on every step.
     """
 
@@ -105,6 +106,11 @@ class FaultInjection(Transform):
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        # In a collection worker the learner's curriculum level arrives with the policy's
+        # weights and reaches this transform in the action tensordict (keys.CURRICULUM_LEVEL).
+        level = tensordict.get(keys.CURRICULUM_LEVEL, None)
+        if level is not None:
+            self.set_level(int(level.reshape(-1)[0]))
         next_tensordict.set(keys.TASK_ID, self._task_tensor())
         return next_tensordict
 

@@ -20,7 +20,9 @@ from torch import nn
 
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
-from pipeline.learn.meta_sac import MetaSACLoss, total_loss
+from pipeline.learn.losses import make_optimizer
+from pipeline.learn.meta_sac import MetaSACLoss
+from pipeline.learn.update import make_update_step
 
 
 def _mlp(sizes: list[int]) -> nn.Sequential:
@@ -119,23 +121,23 @@ def _data(tasks: int, batch: int, context: int):
 
 
 def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: int = 20, rounds: int = 3,
-                 config: AgentConfig = AgentConfig()) -> dict:
+                 config: AgentConfig = AgentConfig(), compile: bool = True) -> dict:
+    """Interleaved rounds of: plain torch; the project's step with torch's default Adam, with
+    fused Adam, and (``compile``) with fused Adam and ``torch.compile``d objective. Each keeps
+    its best round; the compile time is the first calls' wall time, reported apart."""
     torch.manual_seed(0)
     raw, td, ctx, legs = _data(tasks, batch, context)
-    agent = Agent(config)
-    project = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
-                          recognizer=agent.recognizer)
-    updater = project.target_updater(5e-3)
-    opt_project = torch.optim.Adam(project.parameters(), lr=3e-4)
+
+    def project_step(adam: str, compiled: bool):
+        agent = Agent(config)
+        loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                           recognizer=agent.recognizer)
+        optimizer = make_optimizer(loss, agent.actor, lr=3e-4, actor_lr=3e-4, adam=adam)
+        step = make_update_step(loss, optimizer, loss.target_updater(5e-3), compile=compiled)
+        return lambda: step(td, ctx, legs)
+
     plain = PlainMetaSAC(config)
     opt_plain = torch.optim.Adam([p for p in plain.parameters() if p.requires_grad], lr=3e-4)
-
-    def project_step():
-        losses = project(td, ctx, legs)
-        opt_project.zero_grad()
-        total_loss(losses).backward()
-        opt_project.step()
-        updater.step()
 
     def plain_step():
         loss = plain.loss(raw, ctx, legs)
@@ -144,47 +146,29 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
         opt_plain.step()
         plain.polyak()
 
-    times = {"project": [], "plain": []}
-    for fn in (project_step, plain_step):
+    sides = {"plain": plain_step, "project": project_step("default", False),
+             "project_fused_adam": project_step("fused", False)}
+    if compile:
+        sides["project_compiled"] = project_step("fused", True)
+    warmup_s = {}
+    for name, fn in sides.items():
+        start = time.perf_counter()
         for _ in range(3):
-            fn()  # warm-up
+            fn()  # warm-up (and compilation)
+        warmup_s[name] = time.perf_counter() - start
+    times = {name: [] for name in sides}
     for _ in range(rounds):
-        for name, fn in (("project", project_step), ("plain", plain_step)):
+        for name, fn in sides.items():
             start = time.perf_counter()
             for _ in range(steps):
                 fn()
             times[name].append((time.perf_counter() - start) / steps)
     best = {k: min(v) for k, v in times.items()}
-    return {"tasks": tasks, "batch_size": batch, "context_batch_size": context, "steps_per_round": steps,
-            "rounds": rounds, "project_ms": 1e3 * best["project"], "plain_ms": 1e3 * best["plain"],
-            "ratio": best["project"] / best["plain"], "all_s": times,
-            "torch_threads": torch.get_num_threads()}
-
-
-def bench_loop(rounds: int) -> dict:
-    """The quick preset's loop for a few rounds (updates on): env steps/s, overall and collecting.
-
-    The recipe runs as its own process (library code never imports a recipe), and its
-    ``results.json`` carries the frames, updates and the time of each phase."""
-    import json
-    import os
-    import subprocess
-    import sys
-    import tempfile
-
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    per_round = 2 * 4 * 50  # 4 training tasks x (prior + posterior phase) x 50 steps, the quick preset
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, os.path.join(root, "recipes", "meta_sac.py"), "--preset", "quick",
-               "--total-frames", str(per_round * rounds), "--warmup-frames", str(per_round),
-               "--logger", "none",
-               "--runs-dir", tmp, "--run-name", "bench", "--eval-seeds", "0", "--eval-seconds", "0.2",
-               "--torch-threads", str(torch.get_num_threads())]
-        subprocess.run(cmd, check=True, capture_output=True, cwd=root)
-        with open(os.path.join(tmp, "bench", "results.json")) as f:
-            out = json.load(f)
-    wall = out["wall_s"]
-    return {"rounds": rounds, "frames": out["frames"], "updates": out["updates"], "wall_s": wall,
-            "env_steps_per_s": out["frames"] / (wall["collect"] + wall["update"]),
-            "collect_steps_per_s": out["frames"] / wall["collect"],
-            "updates_per_s": out["updates"] / max(wall["update"], 1e-9)}
+    out = {"tasks": tasks, "batch_size": batch, "context_batch_size": context, "steps_per_round": steps,
+           "rounds": rounds, "torch_threads": torch.get_num_threads(), "all_s": times,
+           "warmup_s": warmup_s, "ratio": best["project"] / best["plain"]}
+    out.update({f"{k}_ms": 1e3 * v for k, v in best.items()})
+    for name in sides:
+        if name.startswith("project_"):
+            out[f"{name}_vs_project"] = best[name] / best["project"]
+    return out

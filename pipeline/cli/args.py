@@ -23,7 +23,7 @@ BAD_INPUT = (BadInput,)
 
 def fail(err: Exception) -> int:
     print(f"error: {err}", file=sys.stderr)
-    return EXIT_BAD_INPUT
+    return getattr(err, "exit_code", EXIT_BAD_INPUT)
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -95,3 +95,14 @@ def find_transform(env: TransformedEnv, kind: type) -> Transform | None:
 def find_rag(env: TransformedEnv) -> RAGResidual | None:
     """The env's RAG (its reference leg can be switched), or ``None`` without one (NoRef)."""
     return find_transform(env, RAGResidual)
+
+
+def env_for_share(share: range, robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
+                  tasks: Sequence[str | Sequence[str]], per_env: bool, ref_legs: Sequence[str],
+                  seed: int = 0, **kwargs) -> TransformedEnv:
+    """The env of robots ``share`` (a range of a run's robot indices), as the whole run's
+    env gives them: with ``per_env`` robot i runs ``tasks[i]``; robot i's simulator has seed
+    ``seed + i``. A worker process builds its share with this (picklable with ``partial``)."""
+    share_tasks = [tasks[i] for i in share] if per_env else tasks
+    return make_env(robot, config, tasks=share_tasks, per_env=per_env, num_envs=len(share),
+                    ref_leg=[ref_legs[i] for i in share], seed=seed + share.start, **kwargs)

@@ -20,8 +20,7 @@ STORED_KEYS = (
 
 def context_vector(td: TensorDictBase) -> torch.Tensor:
     """(s, a, r, s') on the actor's (noisy) observations: at deployment the encoder sees no other."""
-    return torch.cat([td[keys.OBSERVATION_ACTOR], td[keys.ACTION], td[keys.NEXT, keys.REWARD],
-                      td[keys.NEXT, keys.OBSERVATION_ACTOR]], -1)
+    return torch.cat([td[k] for k in keys.CONTEXT_PARTS], -1)
 
 
 def transition_dim(obs_dim: int = keys.STATE_DIM, action_dim: int = 12) -> int:

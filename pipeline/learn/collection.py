@@ -1,14 +1,21 @@
-"""Collection for Algorithm 1: the z source, the TorchRL collector, routing a round to B_i and C_i."""
+"""Collection for Algorithm 1: the z source, the TorchRL collector, routing a round to B_i and C_i.
+
+``SyncRounds`` runs a round in this process (the reference loop; the tests' determinism
+checks use it); ``pipeline.learn.workers.WorkerRounds`` runs rounds in worker processes
+or on Ray. Both offer ``collect(buffers)``, ``set_level``, ``publish`` and ``shutdown``.
+"""
 
 from __future__ import annotations
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModuleBase
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.collectors import Collector
 
+from pipeline.envs.stack import find_rag, find_transform, set_reference_legs
 from pipeline.learn.buffers import TaskBuffers
 from pipeline.world import keys
+from transforms import FaultInjection
 
 
 class ZSource(TensorDictModuleBase):
@@ -37,8 +44,57 @@ def store_round(data: TensorDictBase, buffers: TaskBuffers, *, to_context: bool 
         buffers.extend(robot, data[robot], to_context=to_context)
 
 
+class SyncRounds:
+    """Algorithm 1's round in this process, one phase after the other.
+
+    Per round: every task's C_i empties; z from the prior (and, with ``switch_prior``, the
+    RAG's reference leg FL) for ``steps`` steps; then z from the posterior of the phase
+    just collected, with each robot's own reference leg, for ``steps`` more.
+    """
+
+    def __init__(self, env, agent, *, num_robots: int, steps: int, latent_dim: int, use_context: bool,
+                 switch_prior: bool = False, ref_legs: list[str] | None = None):
+        self.agent, self.n, self.latent_dim = agent, num_robots, latent_dim
+        self.use_context, self.switch_prior, self.ref_legs = use_context, switch_prior, ref_legs
+        self.curriculum, self.rag = find_transform(env, FaultInjection), find_rag(env)
+        self.z_source = ZSource(num_robots, latent_dim)
+        policy = TensorDictSequential(self.z_source, agent.actor)
+        self.collector = make_collector(env, policy, num_robots, steps)
+        self._batches = iter(self.collector)
+
+    def set_level(self, level: int) -> None:
+        self.curriculum.set_level(level)
+
+    def collect(self, buffers: TaskBuffers) -> tuple[int, TensorDictBase, list[int]]:
+        """(frames, the posterior phase for the round's statistics, its robots' indices)."""
+        for task in range(self.n):  # Algorithm 1, line 4
+            buffers.start_round(task)
+        if self.use_context:
+            self.z_source.z.copy_(torch.randn(self.n, self.latent_dim))  # z from the prior
+            if self.switch_prior:
+                set_reference_legs(self.rag, ["FL"] * self.n)
+        prior = next(self._batches)
+        store_round(prior, buffers)
+        if self.use_context:
+            if self.switch_prior:
+                set_reference_legs(self.rag, self.ref_legs)
+            with torch.no_grad():
+                loc, var = self.agent.posterior(buffers.sample_context())
+            self.z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
+        data = next(self._batches)
+        store_round(data, buffers)
+        return prior.numel() + data.numel(), data, list(range(self.n))
+
+    def publish(self) -> None:
+        """Nothing to send: this process's policy is the learner's."""
+
+    def shutdown(self) -> None:
+        self.collector.shutdown()
+
+
 def round_stats(data: TensorDictBase, task_names: list[str]) -> dict[str, float]:
-    """Per-task means of r1 (MELV per step) and of the reward over one collection batch."""
+    """Per-task means of r1 (MELV per step) and of the reward over one collection batch
+    (row i is ``task_names[i]``'s robot)."""
     terms = data[keys.NEXT, keys.REWARD_TERMS]
     reward = data[keys.NEXT, keys.REWARD]
     out = {}
@@ -48,3 +104,29 @@ def round_stats(data: TensorDictBase, task_names: list[str]) -> dict[str, float]
     out["train/reward_per_step"] = float(reward.mean())
     out["train/falls"] = float(data[keys.NEXT, keys.TERMINATED].sum())
     return out
+
+
+COLLECTORS = ("sync", "multiprocess", "ray")
+"""``sync``: this process, phase after phase (the reference); ``multiprocess``: TorchRL's
+MultiAsyncCollector, rounds in worker processes while the learner updates; ``ray``: the
+same on Ray actors (TorchRL's RayCollector), on a local instance or a cluster."""
+
+
+def make_rounds(kind: str, make_share_env, agent, *, num_robots: int, num_workers: int = 1,
+                steps_per_phase: int, context_batch_size: int, use_context: bool,
+                switch_prior: bool = False, ref_legs: list[str] | None = None,
+                learner_threads: int = 1, seed: int = 0, ray_address: str | None = None):
+    """The round source of collector ``kind`` (one of ``COLLECTORS``); ``make_share_env(share)``
+    builds the env of a ``range`` of robots."""
+    latent_dim = agent.config.latent_dim
+    if kind == "sync":
+        return SyncRounds(make_share_env(range(num_robots)), agent, num_robots=num_robots,
+                          steps=steps_per_phase, latent_dim=latent_dim, use_context=use_context,
+                          switch_prior=switch_prior, ref_legs=ref_legs)
+    from pipeline.learn.workers import WorkerRounds  # multiprocessing and Ray load only when asked for
+
+    return WorkerRounds(kind, make_share_env, agent.actor, agent.encoder, num_robots=num_robots,
+                        num_workers=num_workers, steps_per_phase=steps_per_phase,
+                        context_batch_size=context_batch_size, latent_dim=latent_dim,
+                        use_context=use_context, learner_threads=learner_threads, seed=seed,
+                        ray_address=ray_address)

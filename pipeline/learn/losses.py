@@ -43,9 +43,11 @@ def make_loss(cfg, agent) -> torch.nn.Module:
 
 
 def make_optimizer(loss: torch.nn.Module, actor: torch.nn.Module, *, lr: float,
-                   actor_lr: float) -> torch.optim.Adam:
-    """One Adam over every loss parameter: the actor's at ``actor_lr``, the rest at ``lr``."""
+                   actor_lr: float, adam: str = "default") -> torch.optim.Adam:
+    """One Adam over every loss parameter: the actor's at ``actor_lr``, the rest at ``lr``;
+    ``adam`` picks the implementation (``pipeline.learn.update.ADAM_KINDS``)."""
     actor_ids = {id(p) for p in actor.parameters()}
     return torch.optim.Adam([
         {"params": [p for p in loss.parameters() if id(p) in actor_ids], "lr": actor_lr},
-        {"params": [p for p in loss.parameters() if id(p) not in actor_ids], "lr": lr}])
+        {"params": [p for p in loss.parameters() if id(p) not in actor_ids], "lr": lr}],
+        foreach=True if adam == "foreach" else None, fused=True if adam == "fused" else None)

@@ -74,6 +74,11 @@ class RunClock:
     def __call__(self, name: str) -> timeit:
         return timeit(self.prefix + name)
 
+    def add(self, name: str, seconds: float) -> None:
+        """Add time measured by hand (a span that a ``with`` block cannot wrap, e.g. a whole loop
+        whose checkpoints must already carry it)."""
+        self.restored[name] = self.restored.get(name, 0.0) + seconds
+
     @property
     def totals(self) -> dict[str, float]:
         measured = {k[len(self.prefix):]: v for k, v in timeit.todict(percall=False).items()

@@ -36,6 +36,7 @@ NUMERIC_RULES: dict[str, tuple] = {
     "encoder_hidden": POSITIVE, "recognizer_hidden": POSITIVE, "actor_hidden": POSITIVE,
     "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
     "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
+    "num_workers": POSITIVE,
 }
 """Field name -> valid range; tuple fields (hidden sizes, seeds) apply it to each element."""
 
@@ -93,16 +94,42 @@ def validate_config(cfg) -> None:
     """``ConfigError`` with one line for the first bad field of a recipe's config."""
     # Imported here: evaluation and rollouts read configs without loading the loss modules.
     from pipeline.envs.stack import RESIDUALS
+    from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
+    from pipeline.learn.update import ADAM_KINDS
 
     check_numbers(cfg)
     check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
-                        "logger": LOGGERS, "prior_reference": ("safe", "FL")})
+                        "logger": LOGGERS, "prior_reference": ("safe", "FL"),
+                        "collector": COLLECTORS, "adam": ADAM_KINDS})
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"
     if prior_fl and (cfg.residual == "standing" or not cfg.use_context):
         raise ConfigError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "
                           "safe with --residual standing or --no-use-context")
+    workers = getattr(cfg, "collector", "sync") != "sync"
+    if workers and prior_fl:
+        raise ConfigError("prior_reference FL switches the RAG's leg from this process; valid: "
+                          "--collector sync with --prior-reference FL, or --prior-reference safe")
+    if workers:
+        robots = _robots(cfg)
+        if cfg.num_workers > robots:
+            raise ConfigError(f"num-workers {cfg.num_workers} is more than the run's {robots} robots; "
+                              f"valid: 1..{robots}")
+        if robots % cfg.num_workers:
+            raise ConfigError(f"collector {cfg.collector} needs equal shares of the {robots} robots; "
+                              "valid num-workers: "
+                              + ", ".join(str(k) for k in range(1, robots + 1) if robots % k == 0))
     make_robot(cfg.robot, cfg.urdf)
+
+
+def _robots(cfg) -> int:
+    """How many robots a run collects with: one per task (per_robot) or ``num_robots``."""
+    from pipeline.learn.runspec import task_splits
+
+    if cfg.task_sampling != "per_robot":
+        return cfg.num_robots
+    splits = task_splits(cfg.experiment)
+    return len(splits["train"]) if cfg.train_tasks == "train" else sum(len(s) for s in splits.values())

@@ -8,3 +8,10 @@ and the valid choices; the command-line layer (``pipeline.cli``) turns it into o
 
 class BadInput(ValueError):
     """Input that cannot be used; the message names the problem and the valid choices."""
+
+
+class RunFailure(BadInput):
+    """A run that cannot go on through no fault of its input (a collection worker died):
+    reported the same way, one line, but with exit code 1."""
+
+    exit_code = 1

@@ -66,3 +66,18 @@ LEG_LOGITS = "leg_logits"
 STATE_ACTION_VALUE = "state_action_value"
 STATE_VALUE = "state_value"
 """TorchRL's names for the Q and V outputs (its losses read them)."""
+
+# A transition as the context encoder reads it: (s, a, r, s') on the actor's (noisy)
+# observations, concatenated in this order.
+CONTEXT_PARTS = (OBSERVATION_ACTOR, ACTION, (NEXT, REWARD), (NEXT, OBSERVATION_ACTOR))
+
+# What a collection worker's policy reads to run Algorithm 1's round on its own
+# (``transforms.RoundContext`` writes them; ``pipeline.learn.workers.RoundLatent`` reads them).
+ROUND_STEP = "round_step"
+"""The step's index within its collection round (0 .. 2 x steps_per_phase - 1)."""
+LAST_TRANSITION = "last_transition"
+"""The previous step's transition as a context vector (``CONTEXT_PARTS``); kept across resets."""
+ROBOT = "robot"
+"""The robot's index over all workers: the learner routes its transitions by it."""
+CURRICULUM_LEVEL = "curriculum_level"
+"""Table IV level the learner publishes to workers with the weights; ``FaultInjection`` reads it."""

@@ -1,0 +1,40 @@
+"""One gradient step of any registered loss: objective, backward, Adam, target update.
+
+``compile=True`` runs the objective (the loss modules' forward and the sum of its terms)
+through ``torch.compile``; backward and Adam stay eager. ``python -m pipeline.bench
+update`` measures both on this machine; the recipes default to the faster one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+from tensordict import TensorDictBase
+
+from pipeline.learn.meta_sac import total_loss
+
+ADAM_KINDS = ("default", "foreach", "fused")
+"""torch.optim.Adam's implementations: its own choice (a loop over tensors on CPU; what the
+committed results before the throughput work used), multi-tensor (foreach) or one fused kernel."""
+
+
+def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, target_updater, *,
+                     compile: bool = False) -> Callable[..., TensorDictBase]:
+    """``step(batch, context, legs, actor=True) -> losses``; ``actor=False`` is the critic warm-up."""
+
+    def objective(batch, context, legs, actor: bool):
+        losses = loss(batch, context, legs)
+        return total_loss(losses, actor=actor), losses
+
+    forward = torch.compile(objective) if compile else objective
+
+    def step(batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor, actor: bool = True):
+        total, losses = forward(batch, context, legs, actor)
+        optimizer.zero_grad()
+        total.backward()
+        optimizer.step()
+        target_updater.step()
+        return losses
+
+    return step
