@@ -52,7 +52,8 @@ def run_case(collector: str, workers: int, rounds: int, *, robot: str = "a1", ur
             "frames_per_s": out["frames"] / wall["train"]}
 
 
-def bench_loop(robot, *, rounds: int = 30, cases=CASES, urdf: str | None = None, bare_steps: int = 500) -> dict:
+def bench_loop(robot, *, rounds: int = 30, cases=CASES, urdf: str | None = None,
+               bare_steps: int = 500) -> dict:
     bare = max(_bare(robot, EnvConfig(), bare_steps, 1) for _ in range(3))
     rows = [run_case(c, w, rounds, robot=robot.name, urdf=urdf) for c, w in cases]
     reference = next(r for r in rows if r["collector"] == "sync")

@@ -170,6 +170,7 @@ class WorkerRounds:
         try:
             data = next(self._batches)
         except Exception as err:  # a dead worker surfaces here as the collector's RuntimeError
+            self._check_workers()
             raise CollectorError(f"a {self.kind} collection worker failed: {_one_line(err)}") from None
         robots = [int(r) for r in data[keys.ROBOT][:, 0]]
         for row, robot in enumerate(robots):

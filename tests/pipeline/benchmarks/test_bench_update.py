@@ -10,7 +10,7 @@ SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=
 
 
 def test_bench_update_reports_both_sides():
-    result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL)
+    result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL, compile=False)
     assert result["project_ms"] > 0 and result["plain_ms"] > 0
     assert result["ratio"] == pytest.approx(result["project_ms"] / result["plain_ms"])
 
@@ -32,9 +32,17 @@ def test_plain_step_trains_every_network():
     assert any(not torch.equal(a, b) for a, b in zip(before, plain.v_target.parameters()))
 
 
-def test_bench_loop_runs_the_recipe_as_its_own_process():
-    from pipeline.benchmarks.update import bench_loop
+@pytest.mark.parametrize("collector", ["sync", "multiprocess"])
+def test_bench_loop_case_runs_the_recipe_as_its_own_process(collector):
+    from pipeline.benchmarks.loop import run_case
 
-    loop = bench_loop(1)  # one quick-preset round, updates on
-    assert loop["frames"] == 400 and loop["updates"] == 40
-    assert loop["env_steps_per_s"] > 0 and loop["updates_per_s"] > 0
+    row = run_case(collector, 1, 1)  # one quick-preset round, updates on
+    assert row["frames"] == 400 and row["updates"] == 40
+    assert row["frames_per_s"] > 0 and row["wall_s"]["train"] >= row["wall_s"]["update"] > 0
+
+
+def test_bench_update_reports_eager_and_compiled_side_by_side():
+    result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL, compile=True)
+    for name in ("project_fused_adam", "project_compiled"):
+        assert result[f"{name}_ms"] > 0 and result[f"{name}_vs_project"] > 0
+    assert result["warmup_s"]["project_compiled"] > 0
