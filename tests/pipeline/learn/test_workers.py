@@ -109,23 +109,28 @@ def collected():
     for kind, workers in (("sync", 1), ("multiprocess", 2)):
         source, buffers = _source(kind, workers)
         try:
-            robots_seen = []
-            for _ in range(2 if kind == "sync" else 4):  # two rounds of every robot
+            rounds = [0] * 4
+            for _ in range(20):  # async workers finish in any order: until every robot has 2 rounds
                 frames, data, robots = source.collect(buffers)
-                robots_seen += robots
+                for robot in robots:
+                    rounds[robot] += 1
                 source.publish()
+                if min(rounds) >= 2:
+                    break
         finally:
             source.shutdown()
-        out[kind] = (buffers, sorted(robots_seen), frames, data)
+        out[kind] = (buffers, rounds, frames, data)
     return out
 
 
 def test_workers_fill_the_same_buffers_as_sync(collected):
     sync, workers = collected["sync"][0], collected["multiprocess"][0]
-    assert collected["multiprocess"][1] == [0, 0, 1, 1, 2, 2, 3, 3]
+    rounds = collected["multiprocess"][1]
+    assert collected["sync"][1] == [2, 2, 2, 2] and min(rounds) >= 2
+    assert rounds[0] == rounds[1] and rounds[2] == rounds[3]  # a worker's robots collect together
     for task in range(4):
         a, b = sync.replay[task], workers.replay[task]
-        assert len(a) == len(b) == 2 * 2 * STEPS
+        assert len(a) == 2 * 2 * STEPS and len(b) == rounds[task] * 2 * STEPS
         assert set(a.storage[:len(a)].keys(True, True)) == set(b.storage[:len(b)].keys(True, True))
         for key in a.storage[:1].keys(True, True):
             assert a.storage[:len(a)][key].shape == b.storage[:len(b)][key].shape, key
