@@ -1,4 +1,4 @@
-# make test: create .venv, install the project with its test extras, run ruff and pytest.
+# make test: create .venv, install the project with its test and ray extras, run ruff and pytest.
 # make train: meta-SAC at the quick preset (recipes/meta_sac.py), results in runs/<run>/.
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml Makefile
 	$(PY) -m pip install -q --upgrade pip
 	# A CPU build of torch first: on these machines this wheel is local. Never a CUDA build.
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[test,ray]'
 	touch $(STAMP)
 
 test: $(STAMP)

@@ -71,7 +71,7 @@ def test_resume_continues_the_time_totals(tmp_path):
     part = _run(tmp_path, "part", "--total-frames", "240")
     path = str(Path(part["run_dir"]) / "checkpoints/last.pt")
     state = load_checkpoint(path)
-    assert set(state["timer"]) == {"collect", "update"}
+    assert set(state["timer"]) == {"collect", "update", "train"}  # train: the loop's wall time
     state["timer"] = {"collect": 1000.0, "update": 2000.0}  # marks the totals so they are traceable
     save_checkpoint(path, {k: v for k, v in state.items() if k != "format"})
     resumed = _run(tmp_path, "resumed", "--resume", path)
@@ -126,15 +126,17 @@ def test_unknown_preset_is_one_clear_line(tmp_path):
 
 
 def test_prior_reference_fl_collects_the_prior_phase_with_reference_fl(tmp_path, monkeypatch):
+    from pipeline.learn import collection
+
     recipe = _recipe()
     calls = []
 
     def recording(residual, legs):
-        recipe_set(residual, legs)
+        original(residual, legs)
         calls.append(list(residual.reference_legs))  # what the gaits really run
 
-    recipe_set = recipe.set_reference_legs
-    monkeypatch.setattr(recipe, "set_reference_legs", recording)
+    original = collection.set_reference_legs
+    monkeypatch.setattr(collection, "set_reference_legs", recording)
     cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--prior-reference", "FL"])
     out = recipe.main(cfg)
     safe = ["FR", "FR", "FL", "FL"]  # FL_hip, FL_knee, FR_hip, FR_knee: each task's uninjured leg
