@@ -150,14 +150,18 @@ def run_name(recipe: str, preset: str, seed: int) -> str:
 
 def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[str],
                 threads: int = 0) -> list[str]:
-    """The command that trains one recipe at one seed, with ``threads`` torch threads
-    (0: the recipe's default); resumes from the run's last checkpoint when an earlier,
+    """The command that trains one recipe at one seed, with ``threads`` torch threads and
+    the sync collector (0: the recipe's defaults); resumes from the run's last checkpoint when an earlier,
     killed attempt left one."""
     name = run_name(recipe, preset, seed)
     cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
            "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
     if recipe != "ref_only":
-        cmd += ["--logger", "csv"] + (["--torch-threads", str(threads)] if threads else [])
+        # Runs that share the cores collect in their own process: a worker each would
+        # oversubscribe them (the recipes' default, multiprocess, is for one run at a time).
+        cmd += ["--logger", "csv"]
+        if threads:
+            cmd += ["--torch-threads", str(threads), "--collector", "sync"]
         checkpoint = os.path.join(runs_dir, name, "checkpoints", "last.pt")
         if os.path.isfile(checkpoint):
             cmd += ["--resume", checkpoint]

@@ -105,6 +105,8 @@ class QuadrupedSim:
         self.p.setAdditionalSearchPath(pybullet_data.getDataPath())
         self.p.setTimeStep(1.0 / config.sim_hz)
         self.p.setGravity(0, 0, -9.81)
+        if self.robot.solver:
+            self.p.setPhysicsEngineParameter(**dict(self.robot.solver))
         self.ground = self._make_ground()
         self.body = self.p.loadURDF(self.robot.urdf, [0, 0, self.robot.base_height],
                                     flags=pybullet.URDF_USE_INERTIA_FROM_FILE)

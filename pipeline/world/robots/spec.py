@@ -60,6 +60,9 @@ class RobotSpec:
     """Spawn height of the base (m); the robot settles from there."""
     base_link_names: tuple[str, ...] = ()
     """Links whose ground contact ends an episode (the trunk is always one)."""
+    solver: tuple[tuple[str, float], ...] = ()
+    """PyBullet engine parameters (``setPhysicsEngineParameter`` names) this robot sets
+    beyond PyBullet's defaults: contact-solver settings only, never masses or geometry."""
 
     def to_urdf(self, q_paper: np.ndarray) -> np.ndarray:
         return self.joint_sign * q_paper
