@@ -11,6 +11,7 @@ from pipeline.envs.stack import make_env, make_gait
 from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
+from pipeline.world.robots import make_robot
 from pipeline.world.sim import QuadrupedSim
 
 
@@ -66,5 +67,22 @@ def bench_env(args, robot) -> dict:
         print(f"robot {robot.name}, {n} robot(s) per env: bare PyBullet+gait "
               f"{row['bare_steps_per_s']:.1f} steps/s, TorchRL env {row['torchrl_steps_per_s']:.1f} "
               f"steps/s, ratio {row['ratio']:.3f} (target >= 0.85)", flush=True)
-    return {"robot": robot.name, "steps_per_round": args.steps, "rounds": args.rounds,
-            "sim_hz": config.sim.sim_hz, "action_repeat": config.sim.action_repeat, "rows": rows}
+    out = {"robot": robot.name, "steps_per_round": args.steps, "rounds": args.rounds,
+           "sim_hz": config.sim.sim_hz, "action_repeat": config.sim.action_repeat, "rows": rows}
+    if robot.name != "a1":
+        out["vs_a1"] = against_a1(robot, config, args.steps, args.rounds)
+    return out
+
+
+def against_a1(robot, config: EnvConfig, steps: int, rounds: int) -> dict:
+    """The bare loop of ``robot`` and of the A1, interleaved, one robot each: sim steps/s and ratio."""
+    a1 = make_robot("a1")
+    sides = {robot.name: [], "a1": []}
+    for _ in range(rounds):
+        for name, spec in ((robot.name, robot), ("a1", a1)):
+            sides[name].append(_bare(spec, config, steps, 1) * config.sim.action_repeat)
+    best = {k: max(v) for k, v in sides.items()}
+    ratio = best[robot.name] / best["a1"]
+    print(f"bare PyBullet+gait, sim steps/s: {robot.name} {best[robot.name]:.0f}, a1 {best['a1']:.0f}, "
+          f"ratio {ratio:.2f} (target >= 0.6)", flush=True)
+    return {"sim_steps_per_s": best, "all": sides, "ratio": ratio}
