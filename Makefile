@@ -28,6 +28,7 @@ bench: $(STAMP)
 	mkdir -p runs
 	$(PY) -m pipeline.bench env --json runs/bench-env.json
 	$(PY) -m pipeline.bench update --json runs/bench-update.json
+	$(PY) -m pipeline.bench loop --json runs/bench-loop.json
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
