@@ -180,7 +180,7 @@ class WorkerRounds:
 
     def publish(self) -> None:
         """Send the learner's weights and curriculum level; workers pick them up at once."""
-        self._check_workers()  # the weight sync would wait for a dead worker's acknowledgement
+        self._check_workers()  # one clear line for a dead worker, before any weights move
         self.latent.level.fill_(self.curriculum.level)
         try:
             self.collector.update_policy_weights_()
