@@ -31,6 +31,7 @@ from transforms.reset import reset_mask
 # 37-dim state, so ``observation`` is a view of the same buffer.
 _FLOAT_ENTRIES = keys.STATE_LAYOUT + (
     (keys.BASE_POS, 3),
+    (keys.FOOT_POS, 12),
     (keys.Q_CMD, NUM_JOINTS),
     (keys.REWARD_TERMS, 6),
     (keys.REWARD, 1),

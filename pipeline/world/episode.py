@@ -12,11 +12,13 @@ from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.rewards import episode_metrics
+from pipeline.world.robots import LEGS
 
 STEP_ARRAYS = {
     "base_pos": keys.BASE_POS, "base_rpy": keys.BASE_RPY, "base_lin_vel": keys.BASE_LIN_VEL,
     "base_ang_vel": keys.BASE_ANG_VEL, "q": keys.JOINT_POS, "dq": keys.JOINT_VEL,
     "q_cmd": keys.Q_CMD, "foot_contact": keys.FOOT_CONTACT, "reward_terms": keys.REWARD_TERMS,
+    "foot_pos": keys.FOOT_POS,
 }
 """``rollout.npz`` name -> the state key it records after each control step."""
 
@@ -34,6 +36,7 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
     data.update({name: np.asarray(arrays[name]) for name in (*STEP_ARRAYS, "q_ref", "reward")})
     data["target_vel"] = np.tile(config.target_vel.astype(np.float32), (steps, 1))
     data["done"] = np.asarray(arrays["done"], dtype=bool)
+    data["foot_pos"] = data["foot_pos"].reshape(steps, 4, 3)
     metrics = episode_metrics(data["reward_terms"], config.max_steps)
     stuck = fault.stuck_mask
     stuck_err = np.abs(data["q"][:, stuck] - fault.angle_vector[stuck]).max() if stuck.any() else 0.0
@@ -48,8 +51,33 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
         "max_abs_pitch": float(np.abs(data["base_rpy"][:, 1]).max()),
         "contact_correlation": contact_correlation(data["foot_contact"]),
         "stuck_max_error": float(stuck_err),
+        "foot_clearance": swing_clearance(data["foot_pos"][..., 2], data["foot_contact"]),
     })
     return data, metrics
+
+
+def swing_clearance(foot_z: np.ndarray, contact: np.ndarray) -> dict:
+    """Each foot's mean clearance per swing (m): the peak height of a swing (a run of steps
+    without contact between two touchdowns) above the height where that foot last stood.
+
+    Relative to the last stance, so it needs neither the foot's radius nor a flat ground. A
+    swing still open when the episode ends is left out. ``mean`` is over all swings of all
+    feet; a foot that never lifted off has no entry and 0 swings."""
+    per_foot, peaks_all = {}, []
+    for i, leg in enumerate(LEGS):
+        on = contact[:, i] > 0.5
+        peaks, stance_z, peak = [], None, None
+        for z, touching in zip(foot_z[:, i], on):
+            if touching:
+                if peak is not None and stance_z is not None:
+                    peaks.append(peak - stance_z)
+                stance_z, peak = float(z), None
+            else:
+                peak = float(z) if peak is None else max(peak, float(z))
+        if peaks:
+            per_foot[leg] = float(np.mean(peaks))
+        peaks_all += peaks
+    return {"mean": float(np.mean(peaks_all)) if peaks_all else 0.0, "swings": len(peaks_all), **per_foot}
 
 
 def contact_correlation(contact: np.ndarray) -> dict[str, float]:

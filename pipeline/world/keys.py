@@ -36,6 +36,8 @@ Q_CMD = "q_cmd"
 """The joint command q* the PD controllers received."""
 TARGET_VEL = "target_vel"
 BASE_POS = "base_pos"
+FOOT_POS = "foot_pos"
+"""World positions of the four feet (their URDF link frames), in ``LEGS`` order, flat (12,)."""
 UNSTABLE = "sim_unstable"
 """True when the simulation blew up (NaN or huge velocities) and the episode was cut."""
 

@@ -287,6 +287,10 @@ class QuadrupedSim:
             keys.JOINT_VEL: dq,
             keys.FOOT_CONTACT: (contact > CONTACT_FORCE).astype(np.float64),
             keys.BASE_POS: np.array(pos),
+            # Forward kinematics at the current joint state (the cached link state above lags a
+            # substep, about 1 mm); read after the velocities, which the rewards use as before.
+            keys.FOOT_POS: np.array([f[4] for f in p.getLinkStates(self.body, self.feet,
+                                                                    computeForwardKinematics=1)]).reshape(-1),
             "_world_vel": lin,
             "_feet_vel_xy": feet_vel,
         }

@@ -75,3 +75,48 @@ def test_rough_terrain_runs(tmp_path):
                          "--out", str(tmp_path / "rough")])
     assert code == 0
     assert not json.loads((tmp_path / "rough" / "metrics.json").read_text())["sim_unstable"]
+
+
+def test_foot_pos_is_pybullets_own_foot_link_position():
+    """The env's last foot_pos equals PyBullet's link state of each foot after the episode."""
+    import pybullet
+
+    from pipeline.envs.stack import make_env
+    from pipeline.world import keys
+    from pipeline.world.faults import Fault
+
+    env = make_env(make_robot("a1"), EnvConfig(episode_seconds=0.5), fault=Fault(), num_envs=1)
+    data = env.rollout(12)
+    sim = env.base_env.sims[0]
+    expected = [pybullet.getLinkState(sim.body, link, computeForwardKinematics=1,
+                                      physicsClientId=sim.p._client)[4] for link in sim.feet]
+    got = data[0, -1][keys.NEXT, keys.FOOT_POS].reshape(4, 3).numpy()  # rollout: [robots, steps]
+    assert np.allclose(got, np.array(expected), atol=1e-5)
+    assert (got[:, 2] < 0.1).all() and np.ptp(got[:, 0]) > 0.2  # feet on the ground, front ahead of hind
+    env.close()
+
+
+def test_rollout_records_foot_positions_and_swing_clearance(tmp_path):
+    out = tmp_path / "run"
+    assert rollout.main(["--policy", "ref-only", "--seconds", "2", "--out", str(out)]) == 0
+    data = np.load(out / "rollout.npz")
+    assert data["foot_pos"].shape == (len(data["t"]), 4, 3)
+    clearance = json.loads((out / "metrics.json").read_text())["foot_clearance"]
+    assert clearance["swings"] > 8 and 0.01 < clearance["mean"] < 0.2, clearance  # a trot lifts its feet
+
+
+def test_swing_clearance_of_a_hand_made_trace():
+    from pipeline.world.episode import swing_clearance
+
+    z = np.zeros((10, 4))
+    contact = np.ones((10, 4))
+    # FL: stance at 0.02, swing peaking at 0.10, touchdown at 0.03, swing peaking at 0.06, touchdown
+    z[:, 0] = [0.02, 0.05, 0.10, 0.04, 0.03, 0.03, 0.06, 0.05, 0.03, 0.03]
+    contact[:, 0] = [1, 0, 0, 0, 1, 1, 0, 0, 1, 1]
+    # FR: a swing still open at the end is left out
+    contact[7:, 1] = 0
+    z[7:, 1] = 0.2
+    out = swing_clearance(z, contact)
+    assert out["FL"] == pytest.approx(((0.10 - 0.02) + (0.06 - 0.03)) / 2)
+    assert out["swings"] == 2 and "FR" not in out
+    assert out["mean"] == pytest.approx(out["FL"])
