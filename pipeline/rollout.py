@@ -78,27 +78,18 @@ def main(argv: list[str] | None = None) -> int:
         robot, fault, config = validate(args)
     except BAD_INPUT as err:
         return fail(err)
-    controller, residual = None, {}
-    if args.policy not in POLICIES:
-        from pipeline.learn.adaptation import Adaptive
-        from pipeline.learn.runspec import agent_from_checkpoint
+    torch.set_num_threads(1)
+    if args.policy in POLICIES:
+        data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed)
+        policy_name = args.policy
+    else:
+        from pipeline.evaluation.policy_rollout import run_checkpoint
 
         try:
-            agent, _, spec = agent_from_checkpoint(args.policy, urdf=args.urdf)
+            data, metrics, policy_name, config = run_checkpoint(
+                args.policy, robot, fault, config, ref_leg=args.ref_leg, seed=args.seed, urdf=args.urdf)
         except BAD_INPUT as err:
             return fail(err)
-        method = spec.method_kwargs()
-        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=method["use_context"],
-                              true_legs=[fault.injured_legs[0] if fault.joints else None])
-        residual = {"residual": method["residual"], "residual_bound": method["residual_bound"]}
-        sim = dataclasses.replace(config.sim, command_ramp=spec.command_ramp)  # as it was trained
-        config = dataclasses.replace(config, sim=sim)
-    torch.set_num_threads(1)
-    data, metrics = run_episode(robot, fault, config, ref_leg=args.ref_leg, seed=args.seed,
-                                controller=controller, **residual)
-    policy_name = args.policy if controller is None else method["method"]
-    if controller is not None:
-        metrics["checkpoint"] = args.policy
     metrics.update({"policy": policy_name, "robot": robot.name, "stuck": fault.as_dict(),
                     "fault": fault.specs(),
                     "speed": config.speed, "heading": config.heading, "terrain": config.sim.terrain,
