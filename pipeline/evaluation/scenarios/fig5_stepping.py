@@ -47,7 +47,8 @@ def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
                      f"({clearance['swings']} swings), MELV {metrics['MELV']:.3f}")
         ax.set_ylabel("foot height (m)")
         ax.grid(alpha=0.3)
-        summary["methods"][label] = {"recipe": recipe, "run": run_dirs[recipe], "MELV": metrics["MELV"],
+        summary["methods"][label] = {"recipe": recipe, "run": os.path.basename(run_dirs[recipe]),
+                                     "MELV": metrics["MELV"],
                                      "MERP": metrics["MERP"], "foot_clearance": clearance}
     summary["headline"] = "; ".join(f"{k} mean clearance {100 * v['foot_clearance']['mean']:.1f} cm per swing"
                                     for k, v in summary["methods"].items())
