@@ -56,24 +56,27 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
     return data, metrics
 
 
-def swing_clearance(foot_z: np.ndarray, contact: np.ndarray) -> dict:
+def swing_clearance(foot_z: np.ndarray, contact: np.ndarray, min_steps: int = 3) -> dict:
     """Each foot's mean clearance per swing (m): the peak height of a swing (a run of steps
     without contact between two touchdowns) above the height where that foot last stood.
 
     Relative to the last stance, so it needs neither the foot's radius nor a flat ground. A
-    swing still open when the episode ends is left out. ``mean`` is over all swings of all
+    swing shorter than ``min_steps`` control steps is contact chatter, not a step (on the
+    A1 those lasted 1-2 steps and rose under 7 mm; its steps lasted 5-17), and a swing still
+    open when the episode ends is left out. ``mean`` is over all swings of all
     feet; a foot that never lifted off has no entry and 0 swings."""
     per_foot, peaks_all = {}, []
     for i, leg in enumerate(LEGS):
         on = contact[:, i] > 0.5
-        peaks, stance_z, peak = [], None, None
+        peaks, stance_z, peak, length = [], None, None, 0
         for z, touching in zip(foot_z[:, i], on):
             if touching:
-                if peak is not None and stance_z is not None:
+                if peak is not None and stance_z is not None and length >= min_steps:
                     peaks.append(peak - stance_z)
-                stance_z, peak = float(z), None
+                stance_z, peak, length = float(z), None, 0
             else:
                 peak = float(z) if peak is None else max(peak, float(z))
+                length += 1
         if peaks:
             per_foot[leg] = float(np.mean(peaks))
         peaks_all += peaks

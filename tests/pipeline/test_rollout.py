@@ -108,14 +108,15 @@ def test_rollout_records_foot_positions_and_swing_clearance(tmp_path):
 def test_swing_clearance_of_a_hand_made_trace():
     from pipeline.world.episode import swing_clearance
 
-    z = np.zeros((10, 4))
-    contact = np.ones((10, 4))
-    # FL: stance at 0.02, swing peaking at 0.10, touchdown at 0.03, swing peaking at 0.06, touchdown
-    z[:, 0] = [0.02, 0.05, 0.10, 0.04, 0.03, 0.03, 0.06, 0.05, 0.03, 0.03]
-    contact[:, 0] = [1, 0, 0, 0, 1, 1, 0, 0, 1, 1]
+    z = np.zeros((14, 4))
+    contact = np.ones((14, 4))
+    # FL: stance at 0.02, swing peaking at 0.10, touchdown at 0.03, a one-step blip (chatter,
+    # not a swing), stance at 0.03, swing peaking at 0.06, touchdown
+    z[:, 0] = [0.02, 0.05, 0.10, 0.04, 0.03, 0.035, 0.03, 0.04, 0.06, 0.05, 0.03, 0.03, 0.03, 0.03]
+    contact[:, 0] = [1, 0, 0, 0, 1, 0, 1, 0, 0, 0, 1, 1, 1, 1]
     # FR: a swing still open at the end is left out
-    contact[7:, 1] = 0
-    z[7:, 1] = 0.2
+    contact[11:, 1] = 0
+    z[11:, 1] = 0.2
     out = swing_clearance(z, contact)
     assert out["FL"] == pytest.approx(((0.10 - 0.02) + (0.06 - 0.03)) / 2)
     assert out["swings"] == 2 and "FR" not in out

@@ -39,17 +39,21 @@ def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
         data, metrics, label, _ = run_checkpoint(os.path.join(run_dirs[recipe], "checkpoints", "last.pt"),
                                                  robot, fault, EnvConfig(episode_seconds=SECONDS))
         shown = (data["t"] >= WINDOW[0]) & (data["t"] <= WINDOW[1])
+        if not shown.any():  # fell before the window opened: draw the whole (short) episode
+            shown = data["t"] <= WINDOW[1]
         x0 = data["base_pos"][shown][0, 0]
         for i, leg in enumerate(LEGS):
             ax.plot(data["foot_pos"][shown, i, 0] - x0, data["foot_pos"][shown, i, 2], label=leg, lw=1.2)
         clearance = metrics["foot_clearance"]
+        fell = f", fell after {data['t'][-1]:.2f} s" if metrics["fell"] else ""
         ax.set_title(f"{label}: mean clearance {100 * clearance['mean']:.1f} cm per swing "
-                     f"({clearance['swings']} swings), MELV {metrics['MELV']:.3f}")
+                     f"({clearance['swings']} swings), MELV {metrics['MELV']:.3f}{fell}")
         ax.set_ylabel("foot height (m)")
         ax.grid(alpha=0.3)
         summary["methods"][label] = {"recipe": recipe, "run": os.path.basename(run_dirs[recipe]),
                                      "MELV": metrics["MELV"],
-                                     "MERP": metrics["MERP"], "foot_clearance": clearance}
+                                     "MERP": metrics["MERP"], "fell": metrics["fell"],
+                                     "seconds_walked": float(data["t"][-1]), "foot_clearance": clearance}
     summary["headline"] = "; ".join(f"{k} mean clearance {100 * v['foot_clearance']['mean']:.1f} cm per swing"
                                     for k, v in summary["methods"].items())
     axes[0].legend(ncol=4, fontsize=8)
