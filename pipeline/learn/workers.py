@@ -153,7 +153,7 @@ class WorkerRounds:
         if kind == "multiprocess":
             # Not atomic: workers read the learner's weights (and the level) in shared memory
             # in place, so they lag it by less than a round. The atomic scheme makes each
-            # publish wait for every worker's acknowledgement, 120 s for a dead one.
+            # update wait for every worker's acknowledgement, 120 s for a dead one.
             self.collector = MultiAsyncCollector(
                 env_fns, self.policy, frames_per_batch=frames, total_frames=-1, split_trajs=False,
                 num_threads=learner_threads, num_sub_threads=1,
@@ -179,9 +179,16 @@ class WorkerRounds:
         return data.numel(), data[:, data.shape[1] // 2:], robots
 
     def publish(self) -> None:
-        """Send the learner's weights and curriculum level; workers pick them up at once."""
-        self._check_workers()  # one clear line for a dead worker, before any weights move
+        """Send the learner's weights and curriculum level; workers pick them up at once.
+
+        With processes, weights and level live in shared memory that the workers read in
+        place (TorchRL's non-atomic scheme), so writing the level is the whole publish; its
+        ``update_policy_weights_`` would wait, without a timeout, for every worker's
+        acknowledgement, forever for one that dies meanwhile. Ray actors get a copy."""
+        self._check_workers()  # one clear line for a dead worker
         self.latent.level.fill_(self.curriculum.level)
+        if self.kind == "multiprocess":
+            return
         try:
             self.collector.update_policy_weights_()
         except Exception as err:
@@ -195,9 +202,18 @@ class WorkerRounds:
 
     def shutdown(self) -> None:
         try:
-            self.collector.shutdown()
-        except Exception:  # a worker that died already; nothing left to stop
+            self.collector.shutdown(timeout=10)
+        except Exception:  # a worker that died already can make the collector's own shutdown fail
             pass
+        # Whatever the collector left running goes now: Python joins its child processes at
+        # exit, and a worker blocked on a queue a dead sibling held would hang that join.
+        for proc in getattr(self.collector, "procs", []):
+            try:
+                if proc.is_alive():
+                    proc.kill()
+                    proc.join(timeout=5)
+            except ValueError:  # closed by the collector's shutdown: already gone
+                pass
 
 
 def _one_line(err: BaseException) -> str:

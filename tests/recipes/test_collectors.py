@@ -70,7 +70,8 @@ def _start_long_run(tmp_path):
     cmd = [sys.executable, str(RECIPE), "--preset", "smoke", "--collector", "multiprocess",
            "--num-workers", "2", "--total-frames", "400000", "--runs-dir", str(tmp_path),
            "--run-name", "long"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # stderr to a file, not a pipe: a pipe's reader waits for every inheriting child to close it
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=open(tmp_path / "stderr.txt", "w"))
     checkpoint = tmp_path / "long" / "checkpoints" / "last.pt"
     deadline = time.time() + 120
     while not checkpoint.exists():
@@ -95,9 +96,10 @@ def test_a_dead_worker_ends_the_run_with_one_line_and_a_fresh_checkpoint(tmp_pat
     proc, workers, checkpoint = _start_long_run(tmp_path)
     os.kill(workers[0], signal.SIGKILL)
     try:
-        _, err = proc.communicate(timeout=60)  # never a hang
+        proc.wait(timeout=60)  # never a hang
     finally:
         proc.kill()
+    err = (tmp_path / "stderr.txt").read_text()
     assert proc.returncode == 1
     last = err.strip().splitlines()[-1]
     assert last.startswith("error: multiprocess collection worker") and "died" in last and "--resume" in last

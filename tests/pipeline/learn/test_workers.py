@@ -148,16 +148,22 @@ def test_workers_route_each_robot_to_its_own_tasks_buffers(collected):
             assert (speed < 0.05) if other == task else (speed > 0.5), (joint, other, speed)
 
 
-def test_worker_round_carries_the_published_level():
+def test_worker_rounds_follow_the_learners_level_and_weights():
     source, buffers = _source("multiprocess", 1)
     try:
         source.collect(buffers)
         source.set_level(4)
+        with torch.no_grad():  # the learner's actor now asks for the largest residual everywhere
+            for p in source.policy.parameters():
+                p.zero_()
+            last = [m for m in source.policy.modules() if isinstance(m, nn.Linear)][-1]
+            last.bias[:12].fill_(100.0)  # the loc half of the Gaussian's parameters
         source.publish()
-        levels = set()
-        for _ in range(3):  # the round in flight may still carry the old level; later ones the new
+        levels, saturated = set(), False
+        for _ in range(3):  # the round in flight may still carry the old state; later ones the new
             _, data, _ = source.collect(buffers)
             levels |= set(data[keys.CURRICULUM_LEVEL].unique().tolist())
-        assert 4 in levels
+            saturated |= bool((data[keys.ACTION] > 0.99 * SMALL.residual_bound).all())
+        assert 4 in levels and saturated
     finally:
         source.shutdown()
