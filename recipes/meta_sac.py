@@ -43,9 +43,9 @@ from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
 from pipeline.learn.validation import validate_config  # noqa: E402
-from pipeline.learn.workers import CollectorError  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
+from pipeline.world.errors import RunFailure  # noqa: E402
 from pipeline.world.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
 from pipeline.world.robots import LEGS, make_robot  # noqa: E402
 from pipeline.world.sim import SimConfig  # noqa: E402
@@ -258,11 +258,11 @@ def main(cfg: Config) -> dict:
             source.publish()
             with timer("collect"):  # with workers: the time the learner waited for a round
                 got, data, robots_in = source.collect(buffers)
-        except CollectorError as err:
+        except RunFailure as err:  # a collection worker died
             bar.close()
             checkpoint(last_path)
             source.shutdown()
-            raise CollectorError(f"{err}; the learner's state at round {rounds} is in {last_path}; "
+            raise RunFailure(f"{err}; the learner's state at round {rounds} is in {last_path}; "
                                  f"continue with --resume {last_path}") from None
         frames += got
         stats = round_stats(data, [robots[r] for r in robots_in])
@@ -298,7 +298,7 @@ def main(cfg: Config) -> dict:
     agent.eval()
     results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
-    results.update({"run": name, "frames": frames, "updates": updates,
+    results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")
     log.log(eval_metrics(results), frames)

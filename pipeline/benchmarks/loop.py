@@ -42,12 +42,8 @@ def run_case(collector: str, workers: int, rounds: int, *, robot: str = "a1", ur
             raise RuntimeError(f"bench loop case {collector} x{workers} failed: {tail}")
         with open(os.path.join(tmp, "bench", "results.json")) as f:
             out = json.load(f)
-        with open(os.path.join(tmp, "bench", "config.json")) as f:
-            config = json.load(f)
     wall = out["wall_s"]
-    threads = config["torch_threads"] or max(1, min(2, os.cpu_count() or 1) - (workers if collector != "sync"
-                                                                                 else 0))
-    return {"collector": collector, "num_workers": workers, "learner_threads": threads,
+    return {"collector": collector, "num_workers": workers, "learner_threads": out["torch_threads"],
             "frames": out["frames"], "updates": out["updates"], "wall_s": wall,
             "frames_per_s": out["frames"] / wall["train"]}
 
