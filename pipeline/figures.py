@@ -2,8 +2,9 @@
 
     python -m pipeline.figures fig5|all [--train] [--preset quick] [--runs-dir runs/figures] --out DIR
 
-Each figure (``pipeline.evaluation.scenarios.SCENARIOS``) names the recipe runs it reads;
-they live in ``--runs-dir`` under the comparison harness's names (``<recipe>__<preset>__seed<N>``).
+Each figure (``pipeline.evaluation.scenarios.SCENARIOS``) names the recipe runs it reads
+(``FigureRun``); they live in ``--runs-dir`` under the comparison harness's names
+(``<recipe>__<preset>__seed<N>``, plus a tag such as ``__diagonal``).
 With ``--train`` the missing ones are trained first, one at a time, a killed run resuming from
 its checkpoint; without it a missing run is one error line and exit 2.
 """
@@ -14,8 +15,8 @@ import os
 import sys
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
-from pipeline.evaluation.compare import run_name, train_all
 from pipeline.evaluation.scenarios import SCENARIOS
+from pipeline.evaluation.scenarios.runs import train_missing
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,20 +30,16 @@ def main(argv: list[str] | None = None) -> int:
     names = list(SCENARIOS) if args.figure == "all" else [args.figure]
     try:
         for name in names:
-            scenario = SCENARIOS[name]
-            recipes = sorted({recipe for recipe, _ in scenario.RUNS})
-            seeds = sorted({seed for _, seed in scenario.RUNS})
+            runs = SCENARIOS[name].RUNS
             if args.train:
-                train_all(recipes, seeds, args.preset, 1, args.runs_dir, [])
-            run_dirs = {recipe: os.path.join(args.runs_dir, run_name(recipe, args.preset, seed))
-                        for recipe, seed in scenario.RUNS}
-            missing = [d for d in run_dirs.values()
-                       if not os.path.isfile(os.path.join(d, "checkpoints", "last.pt"))
-                       or not os.path.isfile(os.path.join(d, "results.json"))]
+                train_missing(runs.values(), args.preset, args.runs_dir)
+            run_dirs = {key: run.folder(args.preset, args.runs_dir) for key, run in runs.items()}
+            missing = [run.folder(args.preset, args.runs_dir) for run in runs.values()
+                       if not run.finished(args.preset, args.runs_dir)]
             if missing:
                 raise CliError(f"{name} needs the finished run(s) {', '.join(missing)}; "
                                "train them with --train (or point --runs-dir at them)")
-            summary = scenario.draw(run_dirs, args.out)
+            summary = SCENARIOS[name].draw(run_dirs, args.out)
             print(f"{name} -> {args.out}: {summary['headline']}")
     except BAD_INPUT as err:
         return fail(err)

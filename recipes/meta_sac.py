@@ -46,7 +46,7 @@ from pipeline.learn.validation import validate_config  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
-from pipeline.world.faults import level_for_progress, reference_leg_avoiding  # noqa: E402
+from pipeline.world.faults import level_for_progress, reference_leg_avoiding, task_leg, task_legs  # noqa: E402
 from pipeline.world.robots import LEGS, make_robot  # noqa: E402
 from pipeline.world.sim import SimConfig  # noqa: E402
 
@@ -80,7 +80,11 @@ class Config:
     """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
     urdf: str | None = None
     experiment: str = "forward"
-    """forward: train FL/FR hip+knee, test HL/HR; diagonal: all 12 joints at heading pi/4."""
+    """forward: train FL/FR hip+knee, test HL/HR; diagonal: all 12 joints at heading pi/4;
+    stuck1..stuck6: tasks of 1..6 stuck joints, 8 drawn combinations to train on, 8 held out."""
+    terrain: str = "flat"
+    """flat or rough (a heightfield, ``SimConfig.rough_amplitude`` peak to peak) for training
+    and evaluation."""
     seed: int = 0
     speed: float = 0.5
     """Target speed (m/s)."""
@@ -209,14 +213,15 @@ def main(cfg: Config) -> dict:
     # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
     # training); random, each reset draws a task and the reference leg is FL (no selection).
     heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
-    env_cfg = EnvConfig(sim=SimConfig(command_ramp=cfg.command_ramp), episode_seconds=cfg.episode_seconds,
+    env_cfg = EnvConfig(sim=SimConfig(terrain=cfg.terrain, command_ramp=cfg.command_ramp),
+                        episode_seconds=cfg.episode_seconds,
                         speed=cfg.speed, heading=heading)
-    ref_legs = ([reference_leg_avoiding([t.split("_")[0]]) for t in tasks]
+    ref_legs = ([reference_leg_avoiding(task_legs(t)) for t in tasks]
                 if per_robot and cfg.use_context else ["FL"] * n)
     share_env = functools.partial(env_for_share, robot=robot, config=env_cfg, tasks=tasks, per_env=per_robot,
                                   ref_legs=ref_legs, seed=cfg.seed, level=0, residual=cfg.residual,
                                   residual_bound=cfg.residual_bound)
-    legs = torch.tensor([LEGS.index(t.split("_")[0]) for t in tasks] if per_robot else [0] * n)
+    legs = torch.tensor([LEGS.index(task_leg(t)) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
     # Modules, loss and optimizer.

@@ -18,6 +18,7 @@ from pipeline.world.faults import (
     FaultError,
     check_joint,
     sample_angle,
+    task_joints,
 )
 from transforms.reset import reset_mask
 
@@ -25,7 +26,8 @@ from transforms.reset import reset_mask
 class FaultInjection(Transform):
     """Locks joints at reset: a fixed ``fault``, or a task sampled from ``tasks``.
 
-    A task is a joint name or a tuple of 1..6 joint names; each stuck angle is drawn
+    A task is a joint name, joint names joined by ``+`` (``FL_hip+HR_knee``) or a tuple of
+    1..6 joint names; each stuck angle is drawn
     from the curriculum ``level`` of Table IV (settable while training runs). The
     choice travels to the simulator in the reset tensordict (``keys.FAULT_KIND`` /
     ``keys.FAULT_VALUE``, read by the env); a fixed fault may be of any registered kind
@@ -43,12 +45,14 @@ class FaultInjection(Transform):
             raise FaultError("FaultInjection needs a task set or a fixed fault")
         if fault is not None and not isinstance(fault, Fault):
             fault = tuple(fault)
-        self.tasks = [tuple([t]) if isinstance(t, str) else tuple(t) for t in tasks]
+        self.tasks = [task_joints(t) if isinstance(t, str) else tuple(t) for t in tasks]
         for task in self.tasks:
             if not 1 <= len(task) <= MAX_STUCK:
                 raise FaultError(f"task {task} must lock 1..{MAX_STUCK} joints")
             for joint in task:
                 check_joint(joint)
+            if len(set(task)) != len(task):
+                raise FaultError(f"task {task} names a joint twice; valid: each joint at most once")
         self.fixed = fault
         self.per_env = per_env
         self.set_level(level)

@@ -149,11 +149,11 @@ def run_name(recipe: str, preset: str, seed: int) -> str:
 
 
 def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[str],
-                threads: int = 0) -> list[str]:
-    """The command that trains one recipe at one seed, with ``threads`` torch threads and
-    the sync collector (0: the recipe's defaults); resumes from the run's last checkpoint when an earlier,
-    killed attempt left one."""
-    name = run_name(recipe, preset, seed)
+                threads: int = 0, name: str | None = None) -> list[str]:
+    """The command that trains one recipe at one seed (into ``runs_dir/name``, by default
+    ``run_name``), with ``threads`` torch threads and the sync collector (0: the recipe's
+    defaults); resumes from the run's last checkpoint when an earlier, killed attempt left one."""
+    name = name or run_name(recipe, preset, seed)
     cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
            "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
     if recipe != "ref_only":
@@ -184,6 +184,14 @@ def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: 
             if os.path.isfile(os.path.join(runs_dir, name, "results.json")):
                 continue
             jobs.append((name, job_command(recipe, seed, preset, runs_dir, extra, threads)))
+    run_jobs(jobs, runs_dir, parallel)
+    return [d for d in dirs if os.path.isfile(os.path.join(d, "results.json"))]
+
+
+def run_jobs(jobs: list[tuple[str, list[str]]], runs_dir: str, parallel: int = 1) -> None:
+    """Run (name, command) training jobs, ``parallel`` at a time, each logging to
+    ``runs_dir/<name>.log``, with a bar over the jobs."""
+    jobs = list(jobs)
     os.makedirs(runs_dir, exist_ok=True)
     running: list[tuple[str, subprocess.Popen, float]] = []
     bar = tqdm(total=len(jobs), desc="comparison runs", unit="run", dynamic_ncols=True)
@@ -203,7 +211,6 @@ def train_all(recipes, seeds, preset: str, parallel: int, runs_dir: str, extra: 
                 bar.write(f"{status} {name} in {(time.time() - start) / 60:.1f} min")
                 bar.update(1)
     bar.close()
-    return [d for d in dirs if os.path.isfile(os.path.join(d, "results.json"))]
 
 
 def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dict:

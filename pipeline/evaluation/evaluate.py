@@ -15,7 +15,7 @@ from pipeline.evaluation.plots import plot_confusion, plot_fig3
 from pipeline.learn.adaptation import Adaptive
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import CASES, case_fault
+from pipeline.world.faults import CASES, case_fault, task_joints, task_leg
 from pipeline.world.robots import LEGS
 
 BASELINE = "Ref-Only"
@@ -34,8 +34,8 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     if agent is None:
         method, seeds = BASELINE, ()
     jobs = [(split, joint, case) for split, joints in splits.items() for joint in joints for case in cases]
-    faults = [case_fault((joint,), case) for _, joint, case in jobs]
-    true_legs = [joint.split("_")[0] for _, joint, _ in jobs]
+    faults = [case_fault(task_joints(task), case) for _, task, case in jobs]
+    true_legs = [task_leg(task) for _, task, _ in jobs]
     runs: dict[tuple, dict[str, list]] = {}
     ref = run_episodes(robot, faults, env_config, seed=0)
     for job, (_, m) in zip(jobs, ref):

@@ -14,7 +14,9 @@ from typing import get_args, get_origin, get_type_hints
 from pipeline.world.errors import BadInput
 from pipeline.world.robots import make_robot
 
-TASK_SETS = ("forward", "diagonal")
+TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
+"""forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
+K stuck joints (``pipeline.world.faults.combo_splits``)."""
 LOGGERS = ("wandb", "csv", "none")
 
 
@@ -97,12 +99,13 @@ def validate_config(cfg) -> None:
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
     from pipeline.learn.update import ADAM_KINDS
+    from pipeline.world.sim import TERRAINS
 
     check_numbers(cfg)
     check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
-                        "collector": COLLECTORS, "adam": ADAM_KINDS})
+                        "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS})
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"

@@ -17,23 +17,24 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from pipeline.evaluation.policy_rollout import run_checkpoint  # noqa: E402
+from pipeline.evaluation.scenarios.runs import FigureRun  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.faults import parse_stuck  # noqa: E402
 from pipeline.world.robots import LEGS, make_robot  # noqa: E402
 
-RUNS = (("noref_meta_sac", 0), ("meta_sac", 0))
+RUNS = {"noref_meta_sac": FigureRun("noref_meta_sac"), "meta_sac": FigureRun("meta_sac")}
 STUCK = "FL_knee=1.8"
 SECONDS, WINDOW = 4.0, (1.0, 3.0)
 
 
 def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
-    """``run_dirs``: recipe -> its run folder (with ``checkpoints/last.pt``). Writes
+    """``run_dirs``: key of ``RUNS`` -> its run folder (with ``checkpoints/last.pt``). Writes
     ``fig5_foot_trajectories.png`` and ``fig5.json``; returns the JSON's content (with a
     one-line ``headline``)."""
     fault = parse_stuck([STUCK])
     summary = {"stuck": STUCK, "seconds": SECONDS, "window_s": list(WINDOW), "methods": {}}
     fig, axes = plt.subplots(len(RUNS), 1, figsize=(9, 3.2 * len(RUNS)), sharex=True, sharey=True)
-    for ax, (recipe, _) in zip(axes, RUNS):
+    for ax, recipe in zip(axes, RUNS):
         with open(os.path.join(run_dirs[recipe], "config.json")) as f:
             robot = make_robot(json.load(f)["robot"])
         data, metrics, label, _ = run_checkpoint(os.path.join(run_dirs[recipe], "checkpoints", "last.pt"),

@@ -19,6 +19,7 @@ from pipeline.world.faults.fault import (
 from pipeline.world.faults.registry import FAULT_KINDS, kind_code
 from pipeline.world.faults.tasks import (
     CASES,
+    COMBO_SEED,
     CURRICULUM,
     DIAGONAL_TASKS,
     FORWARD_TASKS,
@@ -26,16 +27,24 @@ from pipeline.world.faults.tasks import (
     FORWARD_TRAIN,
     NUM_LEVELS,
     case_fault,
+    combo_splits,
     curriculum_range,
     joint_kind,
     level_for_progress,
+    pair_tasks,
     reference_leg_avoiding,
     sample_angle,
+    task_joints,
+    task_leg,
+    task_legs,
+    task_name,
     uninjured_reference_leg,
 )
 
-__all__ = ["CASES", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS", "FORWARD_TEST",
+__all__ = ["CASES", "COMBO_SEED", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS",
+           "FORWARD_TEST",
            "FORWARD_TRAIN", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault", "FaultError",
-           "FaultKind", "case_fault", "check_joint", "check_stuck_only", "curriculum_range",
+           "FaultKind", "case_fault", "check_joint", "combo_splits", "check_stuck_only", "curriculum_range",
            "joint_kind", "kind_code", "level_for_progress", "make_fault", "parse_faults", "parse_stuck",
-           "reference_leg_avoiding", "sample_angle", "uninjured_reference_leg"]
+           "pair_tasks", "reference_leg_avoiding", "sample_angle", "task_joints", "task_leg", "task_legs",
+           "task_name", "uninjured_reference_leg"]

@@ -2,16 +2,24 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from pipeline.world.faults.base import FaultError
-from pipeline.world.faults.fault import Fault, make_fault
+from pipeline.world.faults.fault import MAX_STUCK, Fault, make_fault
 from pipeline.world.robots import JOINT_NAMES, LEGS
 
 FORWARD_TRAIN = ("FL_hip", "FL_knee", "FR_hip", "FR_knee")
 FORWARD_TEST = ("HL_hip", "HL_knee", "HR_hip", "HR_knee")
 FORWARD_TASKS = FORWARD_TRAIN + FORWARD_TEST
 DIAGONAL_TASKS = JOINT_NAMES
+TASK_SEPARATOR = "+"
+"""A task of several stuck joints is their names joined by it: ``FL_hip+HR_knee``."""
+COMBO_TRAIN, COMBO_TEST = 8, 8
+"""Fig. 11's k-joint experiments: training and held-out task combinations per k."""
+COMBO_SEED = 0
+"""The combinations are drawn once, with this seed, for every training seed of a k."""
 
 # Table IV: per joint kind and level, a fixed angle or a (low, high) range.
 CURRICULUM = {
@@ -26,6 +34,44 @@ CASES = {
     "one": {"ab": 0.0, "hip": -0.9, "knee": 1.8},
     "two": {"ab": 0.1, "hip": -1.2, "knee": 2.1},
 }
+
+
+def task_joints(task: str) -> tuple[str, ...]:
+    """The stuck joints of a task name (``FL_knee`` or ``FL_hip+HR_knee``)."""
+    return tuple(task.split(TASK_SEPARATOR))
+
+
+def task_name(joints) -> str:
+    return TASK_SEPARATOR.join(joints)
+
+
+def task_leg(task: str) -> str:
+    """The recognizer's label of a task: the leg of its first stuck joint (joints in
+    ``JOINT_NAMES`` order, so the first injured leg of FL, FR, HL, HR)."""
+    return task_joints(task)[0].split("_")[0]
+
+
+def task_legs(task: str) -> tuple[str, ...]:
+    """Every injured leg of a task (what a training robot's reference leg avoids)."""
+    return tuple(dict.fromkeys(j.split("_")[0] for j in task_joints(task)))
+
+
+def combo_splits(k: int, n_train: int = COMBO_TRAIN, n_test: int = COMBO_TEST,
+                 seed: int = COMBO_SEED) -> dict[str, tuple[str, ...]]:
+    """Fig. 11's tasks of ``k`` stuck joints: all C(12, k) sets of distinct joints, shuffled
+    once with ``seed``; the first ``n_train`` train, the next ``n_test`` are held out (for
+    k = 1, 8 train and the other 4 test). Joints within a task in ``JOINT_NAMES`` order."""
+    if not 1 <= k <= MAX_STUCK:
+        raise FaultError(f"{k} stuck joints asked for; valid: 1..{MAX_STUCK}")
+    combos = list(itertools.combinations(JOINT_NAMES, k))
+    order = np.random.default_rng(seed).permutation(len(combos))
+    drawn = [task_name(combos[i]) for i in order[:n_train + n_test]]
+    return {"train": tuple(drawn[:n_train]), "test": tuple(drawn[n_train:])}
+
+
+def pair_tasks() -> tuple[str, ...]:
+    """Fig. 12's 66 pairs of distinct joints."""
+    return tuple(task_name(c) for c in itertools.combinations(JOINT_NAMES, 2))
 
 
 def joint_kind(joint: str) -> str:
