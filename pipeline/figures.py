@@ -1,6 +1,7 @@
 """Draw the paper's scenario figures from the runs they need, training the missing ones first.
 
-    python -m pipeline.figures fig5|all [--train] [--preset quick] [--runs-dir runs/figures] --out DIR
+    python -m pipeline.figures fig5|fig8|fig9|fig10|fig11|fig12|all [...] [--train] [--preset quick]
+        [--runs-dir runs/figures] --out DIR
 
 Each figure (``pipeline.evaluation.scenarios.SCENARIOS``) names the recipe runs it reads
 (``FigureRun``); they live in ``--runs-dir`` under the comparison harness's names
@@ -21,13 +22,13 @@ from pipeline.evaluation.scenarios.runs import train_missing
 
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m pipeline.figures", description=__doc__.split("\n\n")[0])
-    parser.add_argument("figure", choices=[*SCENARIOS, "all"])
+    parser.add_argument("figure", nargs="+", choices=[*SCENARIOS, "all"], help="one or more figures, or all")
     parser.add_argument("--train", action="store_true", help="train the runs that are missing first")
     parser.add_argument("--preset", default="quick", choices=["smoke", "quick", "paper"])
     parser.add_argument("--runs-dir", default=os.path.join("runs", "figures"))
     parser.add_argument("--out", required=True, help="where the PNG and JSON of each figure go")
     args = parser.parse_args(argv)
-    names = list(SCENARIOS) if args.figure == "all" else [args.figure]
+    names = list(SCENARIOS) if "all" in args.figure else list(dict.fromkeys(args.figure))
     try:
         for name in names:
             runs = SCENARIOS[name].RUNS

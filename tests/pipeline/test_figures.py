@@ -6,29 +6,88 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from pipeline import figures
+from pipeline.evaluation.scenarios import fig11_k_joints
+from pipeline.evaluation.scenarios.runs import STUCK, train_missing
+
+# Every figure but Fig. 11 through the command line (Fig. 11's six models: two of them below).
+CLI_FIGURES = ["fig5", "fig8", "fig9", "fig10", "fig12"]
 
 
 @pytest.fixture(scope="module")
 def smoke_figures(tmp_path_factory):
     root = tmp_path_factory.mktemp("figures")
-    code = figures.main(["all", "--train", "--preset", "smoke", "--runs-dir", str(root / "runs"),
+    code = figures.main([*CLI_FIGURES, "--train", "--preset", "smoke", "--runs-dir", str(root / "runs"),
                          "--out", str(root / "out")])
     assert code == 0
     return root
 
 
+def read(root, name):
+    return json.loads((root / "out" / name).read_text())
+
+
 def test_fig5_draws_both_methods_with_their_clearance(smoke_figures):
     out = smoke_figures / "out"
     assert (out / "fig5_foot_trajectories.png").stat().st_size > 10_000
-    summary = json.loads((out / "fig5.json").read_text())
+    summary = read(smoke_figures, "fig5.json")
     assert set(summary["methods"]) == {"NoRef+MetaRL", "Ref+MetaRL"}
     for method in summary["methods"].values():
         clearance = method["foot_clearance"]
         assert clearance["swings"] >= 0 and clearance["mean"] >= 0.0
         assert 0.0 <= method["MELV"] <= 1.0
+
+
+def test_fig8_has_paths_for_the_fl_joints_and_bars_for_all_12(smoke_figures):
+    out = smoke_figures / "out"
+    for png in ("fig8_com_trajectories.png", "fig8_bars.png"):
+        assert (out / png).stat().st_size > 10_000
+    summary = read(smoke_figures, "fig8.json")
+    assert set(summary["trajectories"]) == {"one", "two"}
+    for rows in summary["trajectories"].values():
+        assert set(rows) == {"FL_ab", "FL_hip", "FL_knee"}
+        for method in rows.values():
+            assert set(method) == {"Ref-Only", "Ref+MetaRL"}
+    assert all(summary["means_over_12_joints"][c]["Ref-Only"]["tasks"] == 12 for c in ("one", "two"))
+
+
+def test_fig9_runs_on_rough_ground(smoke_figures):
+    summary = read(smoke_figures, "fig9.json")
+    assert summary["terrain"] == "rough"
+    assert set(summary["trajectories"]["one"]) == {"FL_hip", "FL_knee", "HL_hip", "HL_knee"}
+    assert (smoke_figures / "out" / "fig9_com_trajectories.png").stat().st_size > 10_000
+
+
+def test_fig10_reads_1200_contexts(smoke_figures):
+    summary = read(smoke_figures, "fig10.json")
+    confusion = np.array(summary["confusion"])
+    assert confusion.sum() == summary["contexts"] == 1200
+    assert (confusion.sum(axis=1) == 300).all()  # 100 per joint, three joints per leg
+    assert summary["misclassified"] == 1200 - np.trace(confusion)
+    assert (smoke_figures / "out" / "fig10_latent.png").stat().st_size > 10_000
+
+
+def test_fig12_fills_both_triangles_of_all_66_pairs(smoke_figures):
+    summary = read(smoke_figures, "fig12.json")
+    tasks = {r["task"] for r in summary["records"]}
+    assert len(tasks) == 66
+    assert {len(t.split("+")) for t in tasks} == {2}
+    assert len(summary["training_pairs"]) == 8 and set(summary["training_pairs"]) <= tasks
+    assert len(summary["records"]) == 2 * 66  # Ref-Only and the model, case one only
+
+
+def test_fig11_plots_metrics_against_k(tmp_path):
+    runs = {k: STUCK[k] for k in (1, 6)}
+    train_missing(runs.values(), "smoke", str(tmp_path / "runs"))
+    dirs = {f"stuck{k}": run.folder("smoke", str(tmp_path / "runs")) for k, run in runs.items()}
+    summary = fig11_k_joints.draw(dirs, str(tmp_path / "out"))
+    assert set(summary["rows"]) == {"1", "6"}
+    six = summary["rows"]["6"]["splits"]
+    assert all(len(t.split("+")) == 6 for split in six.values() for t in split)
+    assert (tmp_path / "out" / "fig11_k_joints.png").stat().st_size > 10_000
 
 
 def test_a_second_call_reuses_the_trained_runs(smoke_figures, capsys):
@@ -40,6 +99,7 @@ def test_a_second_call_reuses_the_trained_runs(smoke_figures, capsys):
 @pytest.mark.parametrize("args, expected", [
     (["fig7", "--out", "x"], "invalid choice: 'fig7'"),
     (["fig5", "--preset", "smoke", "--out", "x"], "fig5 needs the finished run(s)"),
+    (["fig11", "--preset", "smoke", "--out", "x"], "fig11 needs the finished run(s)"),
 ])
 def test_bad_figure_or_missing_run_is_one_line_and_exit_2(tmp_path, args, expected):
     cmd = [sys.executable, "-m", "pipeline.figures", *args, "--runs-dir", str(tmp_path / "none")]
