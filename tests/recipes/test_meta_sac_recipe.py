@@ -152,3 +152,15 @@ def test_prior_reference_fl_needs_the_rag(tmp_path):
     with pytest.raises(ConfigError, match="prior_reference FL needs the RAG"):
         recipe.main(cfg)
     assert not any(tmp_path.iterdir())  # nothing half-written
+
+
+@pytest.mark.parametrize("flags, problem", [
+    (["--experiment", "stuck7"], "unknown experiment 'stuck7'; valid choices: forward, diagonal, stuck1"),
+    (["--terrain", "ice"], "unknown terrain 'ice'; valid choices: flat, rough"),
+])
+def test_bad_experiment_or_terrain_is_one_clear_line(tmp_path, flags, problem):
+    cmd = [sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path), *flags]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
+    assert proc.returncode == 2 and len(lines) == 1 and problem in lines[0], proc.stderr
+    assert not any(tmp_path.iterdir())

@@ -130,3 +130,51 @@ def test_unknown_case():
 def test_uninjured_reference_leg(joints, leg):
     fault = Fault(joints, tuple(0.0 for _ in joints))
     assert uninjured_reference_leg(fault) == leg
+
+
+# Fig. 11 and Fig. 12's task sets of several stuck joints.
+@pytest.mark.parametrize("k", range(1, 7))
+def test_k_joint_tasks_lock_k_distinct_joints_and_hold_their_test_combinations_out(k):
+    from pipeline.world.faults import combo_splits, task_joints
+
+    splits = combo_splits(k)
+    assert len(splits["train"]) == 8 and len(splits["test"]) == (4 if k == 1 else 8)
+    for task in (*splits["train"], *splits["test"]):
+        joints = task_joints(task)
+        assert len(joints) == k <= 6 and len(set(joints)) == k
+        assert list(joints) == sorted(joints, key=JOINT_NAMES.index)
+    held_out = {frozenset(task_joints(t)) for t in splits["test"]}
+    assert not held_out & {frozenset(task_joints(t)) for t in splits["train"]}
+    assert combo_splits(k) == splits  # drawn once: the same for every training seed
+
+
+def test_more_than_six_stuck_joints_is_no_task_set():
+    from pipeline.world.faults import combo_splits
+
+    with pytest.raises(FaultError, match="valid: 1..6"):
+        combo_splits(7)
+
+
+def test_pairs_are_the_66_pairs_of_distinct_joints():
+    from pipeline.world.faults import pair_tasks, task_joints
+
+    pairs = pair_tasks()
+    assert len(pairs) == 66 == len({frozenset(task_joints(p)) for p in pairs})
+    assert all(len(set(task_joints(p))) == 2 for p in pairs)
+
+
+def test_a_task_naming_a_joint_twice_is_refused():
+    from transforms import FaultInjection
+
+    with pytest.raises(FaultError, match="names a joint twice"):
+        FaultInjection(tasks=["FL_hip+FL_hip"])
+
+
+@pytest.mark.parametrize("task, leg, avoided", [
+    ("FL_knee", "FL", "FR"), ("FL_hip+HR_knee", "FL", "FR"), ("FL_ab+FR_hip+HL_knee", "FL", "HR"),
+])
+def test_a_multi_joint_task_labels_its_first_leg_and_its_reference_leg_avoids_all(task, leg, avoided):
+    from pipeline.world.faults import reference_leg_avoiding, task_leg, task_legs
+
+    assert task_leg(task) == leg
+    assert reference_leg_avoiding(task_legs(task)) == avoided
