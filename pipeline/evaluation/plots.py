@@ -96,13 +96,15 @@ def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = 
                 ax.bar(x + (k - (len(methods) - 1) / 2) * width, vals, width, yerr=[lo, hi], capsize=2,
                        label=method, color=method_color(method, k))
             n_train = len(next(iter(results["splits"].values())))
-            ax.axvline(n_train - 0.5, color="grey", lw=0.8, ls="--")
+            if len(results["splits"]) > 1:
+                ax.axvline(n_train - 0.5, color="grey", lw=0.8, ls="--")
             ax.set_xticks(x, tasks, rotation=30)
             ax.set_ylim(0, 1.05)
             ax.set_ylabel(f"{metric} (mean of r{1 if metric == 'MELV' else 2}, 0..1)")
             angles = ", ".join(f"{k} {v}" for k, v in results["cases"][case].items())
             ax.set_title(f"Case {case} ({angles} rad): {metric}")
-            ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)")
+            ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)"
+                          if len(results["splits"]) > 1 else "stuck joint (every task trained on)")
     # One legend below the panels: inside, it hid the bars of some tasks.
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
                fontsize=9)

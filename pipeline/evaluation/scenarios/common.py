@@ -74,6 +74,9 @@ def draw_com_paths(ax, paths: dict[tuple[str, str], np.ndarray], config: EnvConf
         if len(pos) < config.max_steps:  # fell: mark where
             ax.scatter(p[-1, 0], p[-1, 1], p[-1, 2], marker="x",
                        color=colours[tasks.index(task) % len(colours)])
+    # Height from the ground up, as the paper draws it: on an axis of a few cm the trot's
+    # bobbing would fill the panel and hide the path.
+    ax.set_zlim(0.0, max(0.4, float(max(p[:, 2].max() for p in paths.values()))))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("COM height (m)")
