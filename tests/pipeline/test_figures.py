@@ -79,15 +79,17 @@ def test_fig12_fills_both_triangles_of_all_66_pairs(smoke_figures):
     assert len(summary["records"]) == 2 * 66  # Ref-Only and the model, case one only
 
 
-def test_fig11_plots_metrics_against_k(tmp_path):
-    runs = {k: STUCK[k] for k in (1, 6)}
-    train_missing(runs.values(), "smoke", str(tmp_path / "runs"))
-    dirs = {f"stuck{k}": run.folder("smoke", str(tmp_path / "runs")) for k, run in runs.items()}
-    summary = fig11_k_joints.draw(dirs, str(tmp_path / "out"))
-    assert set(summary["rows"]) == {"1", "6"}
-    six = summary["rows"]["6"]["splits"]
-    assert all(len(t.split("+")) == 6 for split in six.values() for t in split)
-    assert (tmp_path / "out" / "fig11_k_joints.png").stat().st_size > 10_000
+def test_fig11_plots_metrics_against_k(smoke_figures):
+    # Fig. 12's k = 2 smoke run, and the k = 6 one trained here (each k is one more such run).
+    runs_dir = str(smoke_figures / "runs")
+    train_missing([STUCK[6]], "smoke", runs_dir)
+    dirs = {f"stuck{k}": STUCK[k].folder("smoke", runs_dir) for k in (2, 6)}
+    summary = fig11_k_joints.draw(dirs, str(smoke_figures / "fig11"))
+    assert set(summary["rows"]) == {"2", "6"}
+    for k in (2, 6):
+        splits = summary["rows"][str(k)]["splits"]
+        assert all(len(t.split("+")) == k for split in splits.values() for t in split)
+    assert (smoke_figures / "fig11" / "fig11_k_joints.png").stat().st_size > 10_000
 
 
 def test_a_second_call_reuses_the_trained_runs(smoke_figures, capsys):
