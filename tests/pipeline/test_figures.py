@@ -108,3 +108,27 @@ def test_bad_figure_or_missing_run_is_one_line_and_exit_2(tmp_path, args, expect
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     lines = [ln for ln in done.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
     assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
+
+
+def test_fig12_grid_puts_ref_only_below_the_diagonal_and_the_model_above():
+    from pipeline.evaluation.scenarios.fig12_pairs import pair_grid
+
+    records = [{"task": "FL_ab+HR_knee", "method": "Ref-Only", "MELV": 0.1},
+               {"task": "FL_ab+HR_knee", "method": "Ref+MetaRL", "MELV": 0.8}]
+    grid = pair_grid(records, "Ref+MetaRL", "MELV")
+    assert grid[0, 11] == 0.8 and grid[11, 0] == 0.1  # FL_ab is row/column 0, HR_knee 11
+    assert np.isnan(grid).sum() == 144 - 2
+
+
+def test_tracking_reads_progress_along_and_distance_across_the_target_line():
+    from pipeline.evaluation.scenarios.common import tracking
+    from pipeline.world.env_config import EnvConfig
+
+    config = EnvConfig(heading=np.pi / 4)
+    t = np.linspace(0, 1, 11)[:, None]
+    along, across = np.array([1, 1]) / np.sqrt(2), np.array([-1, 1]) / np.sqrt(2)
+    base = np.hstack([t * 2.0 * along + 0.3 * across, np.full_like(t, 0.26)])
+    base[0, :2] = 0.0
+    out = tracking(base, config)
+    assert out["along_m"] == pytest.approx(2.0)
+    assert out["cross_max_m"] == pytest.approx(0.3)
