@@ -8,8 +8,9 @@ from modules.context_encoder import (
            product_of_gaussians,
 )
 from modules.critics import make_qvalue, make_value
+from modules.decision_transformer import DTPolicy, make_dt_module
 from modules.recognizer import Recognizer, make_recognizer
 
-__all__ = ["ActorCore", "ContextEncoder", "DeterministicActor", "Recognizer", "kl_to_standard_normal",
-           "make_actor", "make_context_encoder", "make_qvalue", "make_recognizer", "make_value",
-           "product_of_gaussians"]
+__all__ = ["ActorCore", "ContextEncoder", "DTPolicy", "DeterministicActor", "Recognizer",
+           "kl_to_standard_normal", "make_actor", "make_context_encoder", "make_dt_module", "make_qvalue",
+           "make_recognizer", "make_value", "product_of_gaussians"]

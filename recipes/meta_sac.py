@@ -42,7 +42,7 @@ from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
-from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.learn.validation import training_tasks, validate_config  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
@@ -65,7 +65,8 @@ class Config:
     """Context encoder, recognizer and Algorithm 2; False: plain SAC with z = 0 and the
     reference leg FL in training and evaluation (no selection module)."""
     train_tasks: str = "train"
-    """train: the experiment's training tasks; all: train and test tasks (domain randomization)."""
+    """train: the experiment's training tasks; all: train and test tasks (domain randomization);
+    a task's name (e.g. FL_knee): that task alone (the DT's per-task experts)."""
     task_sampling: str = "per_robot"
     """per_robot: robot i always runs task i (per-task buffers, Algorithm 1); random: each
     reset draws a task for each of ``num_robots`` robots (domain randomization)."""
@@ -200,7 +201,7 @@ def main(cfg: Config) -> dict:
     torch.set_num_threads(threads)
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
-    tasks = list(splits["train"]) if cfg.train_tasks == "train" else [t for s in splits.values() for t in s]
+    tasks = training_tasks(cfg.experiment, cfg.train_tasks)
     per_robot = cfg.task_sampling == "per_robot"
     n = len(tasks) if per_robot else cfg.num_robots
     name = (cfg.run_name or (state or {}).get("run_name")

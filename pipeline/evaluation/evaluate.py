@@ -24,14 +24,16 @@ BASELINE = "Ref-Only"
 def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: EnvConfig,
              seeds=(0, 1, 2), adapt_steps: int = 50, cases=tuple(CASES), method: str = "Ref+MetaRL",
              use_context: bool = True, residual: str = "joint",
-                    residual_bound: float = DEFAULT_RESIDUAL_BOUND) -> dict:
+             residual_bound: float = DEFAULT_RESIDUAL_BOUND, controller=None) -> dict:
     """Ref-Only and the learned ``method`` on every task of ``splits`` at each case.
 
     The learned policy runs with Algorithm 2 when ``use_context``, else with z = 0 and
-    reference leg FL (the SAC baselines); ``residual`` names the action's meaning. With
-    ``agent=None`` only Ref-Only runs (the ref_only recipe).
+    reference leg FL (the SAC baselines); ``residual`` names the action's meaning.
+    ``controller(true_legs)``, when given, makes the method's ``run_episodes`` controller
+    instead (a policy that is not an ``Agent``, e.g. the Decision Transformer). With
+    ``agent=None`` and no ``controller`` only Ref-Only runs (the ref_only recipe).
     """
-    if agent is None:
+    if agent is None and controller is None:
         method, seeds = BASELINE, ()
     jobs = [(split, joint, case) for split, joints in splits.items() for joint in joints for case in cases]
     faults = [case_fault(task_joints(task), case) for _, task, case in jobs]
@@ -43,15 +45,17 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     confusion = np.zeros((len(LEGS), len(LEGS)), dtype=int)
     per_split_hits: dict[str, list[bool]] = {s: [] for s in splits}
     for seed in seeds:
-        controller = Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs, use_context=use_context)
-        out = run_episodes(robot, faults, env_config, seed=seed, controller=controller, residual=residual,
+        policy = (controller(true_legs) if controller is not None else
+                  Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs, use_context=use_context))
+        out = run_episodes(robot, faults, env_config, seed=seed, controller=policy, residual=residual,
                            residual_bound=residual_bound)
         for job, (_, m) in zip(jobs, out):
             rec = runs.setdefault((*job, method), {"MELV": [], "MERP": [], "fell": []})
             rec["MELV"].append(m["MELV"])
             rec["MERP"].append(m["MERP"])
             rec["fell"].append(m["fell"])
-            pred, true = m["adaptation"].get("predicted_leg"), m["adaptation"].get("true_leg")
+            adaptation = m.get("adaptation", {})
+            pred, true = adaptation.get("predicted_leg"), adaptation.get("true_leg")
             if pred is not None:
                 confusion[LEGS.index(true), LEGS.index(pred)] += 1
                 per_split_hits[job[0]].append(pred == true)

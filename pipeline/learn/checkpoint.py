@@ -50,16 +50,17 @@ def restore(state: dict, parts: dict, *, faults, log: MetricLog, timer: RunClock
     return state["frames"], state["rounds"], state["updates"]
 
 
-def save_checkpoint(path: str, payload: dict) -> None:
+def save_checkpoint(path: str, payload: dict, *, format: str = CHECKPOINT_FORMAT) -> None:
     """Atomic: a run killed while saving leaves the previous checkpoint intact."""
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     tmp = path + ".tmp"
-    torch.save({"format": CHECKPOINT_FORMAT, **payload}, tmp)
+    torch.save({"format": format, **payload}, tmp)
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: str) -> dict:
-    """Load a checkpoint, or raise ``CheckpointError`` with one clear line when it is unusable."""
+def load_checkpoint(path: str, expected: str = CHECKPOINT_FORMAT) -> dict:
+    """Load a checkpoint of format ``expected``, or raise ``CheckpointError`` with one clear
+    line when it is unusable."""
     if not os.path.isfile(path):
         raise CheckpointError(f"checkpoint not found: {path}")
     try:
@@ -67,8 +68,9 @@ def load_checkpoint(path: str) -> dict:
     except (EOFError, RuntimeError, pickle.UnpicklingError, ValueError, OSError, AttributeError,
             ImportError, IndexError, KeyError):
         raise CheckpointError(f"checkpoint {path} is truncated or not a torch checkpoint") from None
-    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+    if not isinstance(payload, dict) or payload.get("format") != expected:
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
-        raise CheckpointError(f"checkpoint {path} is not a meta-SAC checkpoint of this project "
-                              f"(format {found!r}, expected {CHECKPOINT_FORMAT!r})")
+        what = "meta-SAC" if expected == CHECKPOINT_FORMAT else expected.split("/")[1]
+        raise CheckpointError(f"checkpoint {path} is not a {what} checkpoint of this project "
+                              f"(format {found!r}, expected {expected!r})")
     return payload

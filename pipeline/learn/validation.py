@@ -39,6 +39,12 @@ NUMERIC_RULES: dict[str, tuple] = {
     "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
     "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
     "num_workers": POSITIVE,
+    # recipes/decision_transformer.py
+    "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
+    "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,
+    "dropout": (0, True, 1, False),
+    "updates": POSITIVE, "weight_decay": NON_NEGATIVE, "warmup_updates": POSITIVE, "grad_clip": POSITIVE,
+    "return_scale": POSITIVE,
 }
 """Field name -> valid range; tuple fields (hidden sizes, seeds) apply it to each element."""
 
@@ -102,10 +108,12 @@ def validate_config(cfg) -> None:
     from pipeline.world.sim import TERRAINS
 
     check_numbers(cfg)
-    check_choices(cfg, {"train_tasks": ("train", "all"), "task_sampling": ("per_robot", "random"),
+    check_choices(cfg, {"task_sampling": ("per_robot", "random"),
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS})
+    if hasattr(cfg, "train_tasks"):
+        training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"
@@ -128,11 +136,25 @@ def validate_config(cfg) -> None:
     make_robot(cfg.robot, cfg.urdf)
 
 
-def _robots(cfg) -> int:
-    """How many robots a run collects with: one per task (per_robot) or ``num_robots``."""
+def training_tasks(experiment: str, train_tasks: str) -> list[str]:
+    """The tasks a run trains on: the experiment's training tasks (``train``), all its tasks
+    (``all``), or one of them by name (a per-task expert, e.g. the DT's); ``ConfigError`` else."""
     from pipeline.learn.runspec import task_splits
 
+    splits = task_splits(experiment)
+    every = [t for split in splits.values() for t in split]
+    if train_tasks == "train":
+        return list(splits["train"])
+    if train_tasks == "all":
+        return every
+    if train_tasks in every:
+        return [train_tasks]
+    raise ConfigError(f"unknown train_tasks {train_tasks!r}; valid choices: train, all, or one task of "
+                      f"experiment {experiment}: {', '.join(every)}")
+
+
+def _robots(cfg) -> int:
+    """How many robots a run collects with: one per task (per_robot) or ``num_robots``."""
     if cfg.task_sampling != "per_robot":
         return cfg.num_robots
-    splits = task_splits(cfg.experiment)
-    return len(splits["train"]) if cfg.train_tasks == "train" else sum(len(s) for s in splits.values())
+    return len(training_tasks(cfg.experiment, cfg.train_tasks))

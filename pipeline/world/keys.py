@@ -69,6 +69,15 @@ STATE_ACTION_VALUE = "state_action_value"
 STATE_VALUE = "state_value"
 """TorchRL's names for the Q and V outputs (its losses read them)."""
 
+# The Decision Transformer's dataset and model entries.
+RETURN_TO_GO = "return_to_go"
+"""The sum of an episode's rewards from this step to its end."""
+ACTION_PRED = "action_pred"
+"""The DT's predicted action (its loss compares it with ``ACTION``)."""
+EPISODE = "episode"
+"""A dataset episode's index (the slice sampler keeps a context inside one episode)."""
+EPISODE_STEP = "episode_step"
+
 # A transition as the context encoder reads it: (s, a, r, s') on the actor's (noisy)
 # observations, concatenated in this order.
 CONTEXT_PARTS = (OBSERVATION_ACTOR, ACTION, (NEXT, REWARD), (NEXT, OBSERVATION_ACTOR))
