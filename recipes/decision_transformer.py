@@ -14,6 +14,7 @@ the DT's own last K steps, reference leg FL (no recognizer). The DT never sees a
 from __future__ import annotations
 
 import dataclasses
+import fcntl
 import json
 import os
 import sys
@@ -33,6 +34,7 @@ from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
 from pipeline.learn import dt_dataset  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
+from pipeline.learn.collection import COLLECTORS  # noqa: E402
 from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
@@ -97,6 +99,8 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 1_000
     """Gradient steps between checkpoints (and at the end)."""
+    collector: str = "multiprocess"
+    """The experts' collector (``meta_sac.py``'s field); the DT itself trains offline."""
     torch_threads: int = 0
     """0: min(2, CPU count)."""
     logger: str = "wandb"
@@ -124,7 +128,7 @@ def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
 def validate(cfg: Config) -> None:
     check_numbers(cfg)
     check_choices(cfg, {"experiment": ("forward",), "target_return": TARGET_RETURNS,
-                        "logger": ("wandb", "csv", "none")})
+                        "logger": ("wandb", "csv", "none"), "collector": COLLECTORS})
     make_robot(cfg.robot, cfg.urdf)
 
 
@@ -142,7 +146,8 @@ def train_experts(cfg: Config) -> dict[str, str]:
                 "--experiment", cfg.experiment, "--total-frames", str(cfg.expert_frames),
                 "--seed", str(cfg.expert_seed), "--robot", cfg.robot, "--runs-dir", cfg.experts_dir,
                 "--run-name", name, "--logger", cfg.logger, "--residual-bound", str(cfg.residual_bound),
-                "--eval-seeds", *map(str, cfg.eval_seeds), "--eval-seconds", str(cfg.eval_seconds)]
+                "--eval-seeds", *map(str, cfg.eval_seeds), "--eval-seconds", str(cfg.eval_seconds),
+                "--collector", cfg.collector if cfg.preset != "smoke" else "sync"]
         argv += ["--urdf", cfg.urdf] if cfg.urdf else []
         argv += ["--resume", last] if os.path.isfile(last) else []
         print(f"training the {task} expert ({cfg.expert_frames} frames) into {run_dir}")
@@ -197,9 +202,13 @@ def main(cfg: Config) -> dict:
     name = (cfg.run_name or (state or {}).get("run_name")
             or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
 
-    # Experts and the dataset (shared by every DT seed), then the run's own folder.
-    experts = train_experts(cfg)
-    buffer, manifest = make_dataset(cfg, experts)
+    # Experts and the dataset (shared by every DT seed: a lock keeps two DT runs started
+    # together, as pipeline.compare --parallel does, from training the same experts twice).
+    os.makedirs(cfg.experts_dir, exist_ok=True)
+    with open(os.path.join(cfg.experts_dir, ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        experts = train_experts(cfg)
+        buffer, manifest = make_dataset(cfg, experts)
     run_dir = os.path.join(cfg.runs_dir, name)
     os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
     with open(os.path.join(run_dir, "config.json"), "w") as f:
@@ -245,11 +254,12 @@ def main(cfg: Config) -> dict:
         optimizer.step()
         schedule.step()
         updates += 1
-        first_loss = first_loss if first_loss is not None else float(value)
+        first_loss = first_loss if first_loss is not None else float(value.detach())
         bar.update(1)
         if updates % 50 == 0 or updates == cfg.updates:
-            log.log({"train/loss_action": float(value), "train/lr": schedule.get_last_lr()[0]}, updates)
-            bar.set_postfix(loss=f"{float(value):.4f}")
+            action_loss = float(value.detach())
+            log.log({"train/loss_action": action_loss, "train/lr": schedule.get_last_lr()[0]}, updates)
+            bar.set_postfix(loss=f"{action_loss:.4f}")
         if updates % cfg.checkpoint_every == 0 or updates == cfg.updates:
             timer.add("train", time.perf_counter() - started)
             started = time.perf_counter()

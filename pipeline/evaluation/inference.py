@@ -2,7 +2,8 @@
 
 A step is what each method computes every 50 Hz step from the state it reads: the
 RAG and the actor (joint residual), the RAG's foot targets, the actor and IK
-(foothold), the actor alone (NoRef), the RAG alone (Ref-Only). Methods are
+(foothold), the actor alone (NoRef), the RAG alone (Ref-Only), the RAG and the DT over a
+full context (DT). Methods are
 interleaved round by round so that load on the shared machine hits all alike.
 """
 
@@ -26,6 +27,22 @@ def _checkpoint(run: dict) -> str | None:
     return path if os.path.isfile(path) else None
 
 
+def _dt_step(checkpoint: str, rag_update, gait, bound: float):
+    """The DT's step: the RAG, then the transformer over a full context of K steps."""
+    from pipeline.learn.dt_controller import dt_from_checkpoint
+
+    policy, config, _ = dt_from_checkpoint(checkpoint)
+    k = config["context"]
+    window = (torch.zeros(1, k, 37), torch.zeros(1, k, 12), torch.zeros(1, k, 1))
+
+    def step():
+        rag_update()
+        with torch.inference_mode():
+            action = policy(*window)[0, -1].numpy()
+        return compose_command(gait.command(), action, bound)
+    return step, f"RAG + DT over a context of {k} steps"
+
+
 def _step_fn(run: dict):
     from pipeline.learn.runspec import agent_from_checkpoint
 
@@ -47,6 +64,9 @@ def _step_fn(run: dict):
             rag_update()
             return gait.command()
         return ref_only, "RAG"
+    bound = float(config["residual_bound"])
+    if config.get("recipe") == "decision_transformer":
+        return _dt_step(ckpt, rag_update, gait, bound)
     agent, _, _ = agent_from_checkpoint(ckpt)
     actor = agent.deterministic_actor().eval()
     obs, z = torch.zeros(1, 37), torch.zeros(1, agent.config.latent_dim)
@@ -56,7 +76,6 @@ def _step_fn(run: dict):
         with torch.inference_mode():
             return actor(obs, z)[0].numpy()
 
-    bound = float(config["residual_bound"])
     if residual == "standing":
         return (lambda: compose_command(robot.standing_pose, act(), bound)), "actor"
     if residual == "foothold":

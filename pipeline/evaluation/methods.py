@@ -19,7 +19,8 @@ class Method:
     residual: str
     """What the action means: a key of ``pipeline.envs.stack.RESIDUALS``."""
     loss: str | None
-    """A key of ``pipeline.learn.losses.LOSSES``; None for a method that does not learn."""
+    """A key of ``pipeline.learn.losses.LOSSES``; None for a method that does not learn
+    (Ref-Only) or learns with its recipe's own loss (DT: TorchRL's ``DTLoss``)."""
     color: str
     """Its colour in every comparison plot (a matplotlib colour)."""
 
@@ -32,6 +33,7 @@ METHODS: tuple[Method, ...] = (
     Method("redq", "REDQ", "joint", "redq", "C4"),
     Method("noref_meta_sac", "NoRef+MetaRL", "standing", "meta_sac", "C5"),
     Method("foothold_meta_sac", "Foothold+MetaRL", "foothold", "meta_sac", "C6"),
+    Method("decision_transformer", "DT", "joint", None, "C7"),
 )
 BY_RECIPE = {m.recipe: m for m in METHODS}
 BY_LABEL = {m.label: m for m in METHODS}
