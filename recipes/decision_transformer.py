@@ -32,6 +32,7 @@ sys.path.insert(0, ROOT)  # `python recipes/decision_transformer.py` from a chec
 from modules.decision_transformer import make_dt_module  # noqa: E402
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.expert_episodes import expert_episodes  # noqa: E402
 from pipeline.learn import dt_dataset  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
 from pipeline.learn.collection import COLLECTORS  # noqa: E402
@@ -170,7 +171,7 @@ def make_dataset(cfg: Config, experts: dict[str, str]):
         spec = RunSpec({**dataclasses.asdict(cfg), "eval_seconds": cfg.episode_seconds})
         started, episodes, per_task = time.perf_counter(), [], {}
         for i, (task, run_dir) in enumerate(tqdm(experts.items(), desc="dataset (experts)")):
-            pieces, returns = dt_dataset.expert_episodes(
+            pieces, returns = expert_episodes(
                 os.path.join(run_dir, "checkpoints", "last.pt"), task, episodes=cfg.episodes_per_task,
                 config=spec.eval_env_config(), seed=1_000 * cfg.expert_seed + i)
             for piece in pieces:

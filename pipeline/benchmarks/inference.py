@@ -17,6 +17,7 @@ import time
 import numpy as np
 import torch
 
+from modules.decision_transformer import DTPolicy
 from pipeline.deployment.export import export
 from pipeline.deployment.loop import OnnxPolicy
 from pipeline.learn.agent import Agent, AgentConfig
@@ -27,6 +28,8 @@ from pipeline.world.gait import ReferenceGait
 
 PAPER_STEP_MS = 0.6
 """The paper's policy inference time per step (section IV-F, Table V)."""
+PAPER_DT_STEP_MS = 1.0
+"""The paper's Decision Transformer, Table V."""
 NETWORKS = {
     "quick": dict(actor_hidden=(256, 256), critic_hidden=(256, 256)),  # the make-train preset
     "paper": {},  # Table II: [300, 300, 300]
@@ -97,8 +100,19 @@ def _measure(agent, robot, policy, calls, rounds, context_steps) -> dict:
             loc, _ = agent.encoder(torch.from_numpy(context))
             return torch.softmax(agent.recognizer(loc), -1).numpy()
 
+    # The DT baseline at recipes/decision_transformer.py's quick sizes (the weights do not
+    # change the time): the RAG, then the transformer over a full context of K steps.
+    torch.manual_seed(0)
+    dt = DTPolicy(37, 12, bound=0.15, return_scale=100.0).eval()
+    window = (torch.zeros(1, dt.context, 37), torch.zeros(1, dt.context, 12), torch.zeros(1, dt.context, 1))
+
+    def torch_dt_step():
+        with torch.inference_mode():
+            a = dt(*window)[0, -1].numpy()
+        return rag() + a
+
     cases = {"rag_only": rag, "onnx_step": onnx_step, "torch_step": torch_step,
-             "onnx_adapt": onnx_adapt, "torch_adapt": torch_adapt}
+             "onnx_adapt": onnx_adapt, "torch_adapt": torch_adapt, "torch_dt_step": torch_dt_step}
     samples = {k: [] for k in cases}
     for fn in cases.values():
         for _ in range(50):
@@ -112,6 +126,7 @@ def _measure(agent, robot, policy, calls, rounds, context_steps) -> dict:
     out = {name: _stats(s) for name, s in samples.items()}
     onnx, eager = out["onnx_step"]["median_ms"], out["torch_step"]["median_ms"]
     return {**out, "context_steps": context_steps, "paper_step_ms": PAPER_STEP_MS,
+            "dt_context": dt.context, "paper_dt_step_ms": PAPER_DT_STEP_MS,
             "speedup_vs_paper": PAPER_STEP_MS / onnx, "onnx_vs_torch": onnx / eager,
             "actor_hidden": list(agent.config.actor_hidden)}
 
@@ -123,9 +138,12 @@ def report(result: dict) -> str:
     for name, label in (("rag_only", "RAG alone"), ("onnx_step", "RAG + onnxruntime actor"),
                         ("torch_step", "RAG + eager torch actor"),
                         ("onnx_adapt", f"encoder + recognizer, onnxruntime {ctx}"),
-                        ("torch_adapt", f"encoder + recognizer, eager torch {ctx}")):
+                        ("torch_adapt", f"encoder + recognizer, eager torch {ctx}"),
+                        ("torch_dt_step", f"RAG + DT over {result['dt_context']} steps, eager torch")):
         r = result[name]
         lines.append(f"  {label:48s} median {r['median_ms']:.3f} ms  p99 {r['p99_ms']:.3f} ms")
     lines.append(f"ONNX step vs the paper's {result['paper_step_ms']} ms: {result['speedup_vs_paper']:.1f}x "
                  f"faster (target >= 5x); ONNX / torch = {result['onnx_vs_torch']:.2f} (target <= 1)")
+    lines.append(f"DT step {result['torch_dt_step']['median_ms']:.3f} ms against the paper's "
+                 f"{result['paper_dt_step_ms']} ms")
     return "\n".join(lines)

@@ -1,5 +1,6 @@
 """The Decision Transformer's offline dataset: episodes of per-task experts at the
-curriculum's angles, with observation, action, reward and return-to-go per step.
+curriculum's angles (``pipeline.evaluation.expert_episodes``), with observation, action,
+reward and return-to-go per step.
 
 Kept in a TorchRL ``TensorDictReplayBuffer`` over a ``LazyTensorStorage``, sampled as
 contexts of K consecutive steps of one episode (``SliceSampler``), and written to disk with
@@ -18,13 +19,8 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, SliceSampler, TensorDictReplayBuffer
 
-from pipeline.evaluation.episodes import run_episodes
-from pipeline.learn.adaptation import Adaptive
-from pipeline.learn.runspec import agent_from_checkpoint
 from pipeline.world import keys
-from pipeline.world.env_config import EnvConfig
 from pipeline.world.errors import BadInput
-from pipeline.world.faults import NUM_LEVELS, make_fault, sample_angle, task_joints
 
 MANIFEST = "manifest.json"
 BUFFER = "buffer"
@@ -33,58 +29,6 @@ BUFFER = "buffer"
 def returns_to_go(rewards: np.ndarray) -> np.ndarray:
     """R_t = sum of rewards from step t to the episode's end (undiscounted, as in the DT paper)."""
     return np.cumsum(np.asarray(rewards, dtype=np.float64)[::-1])[::-1].copy()
-
-
-class Recorder:
-    """Wraps a ``run_episodes`` controller and keeps what the policy saw and did at each step."""
-
-    def __init__(self, inner):
-        self.inner = inner
-
-    def reset(self, env) -> None:
-        self.inner.reset(env)
-        self.observations: list[torch.Tensor] = []
-        self.actions: list[torch.Tensor] = []
-
-    def act(self, td):
-        td = self.inner.act(td)
-        self.observations.append(td[keys.OBSERVATION_ACTOR].clone())
-        self.actions.append(td[keys.ACTION].clone())
-        return td
-
-    def observe(self, td, env) -> None:
-        self.inner.observe(td, env)
-
-    def summary(self) -> list[dict]:
-        return self.inner.summary()
-
-
-def expert_episodes(checkpoint: str, task: str, *, episodes: int, config: EnvConfig,
-                    seed: int) -> tuple[list[TensorDict], list[float]]:
-    """``episodes`` episodes of the expert in ``checkpoint`` on ``task``, one robot each, the
-    stuck angles drawn from the curriculum's levels in turn (0, 1, .., 4, 0, ..); returns
-    one TensorDict [steps] per episode and the episodes' returns."""
-    agent, robot, spec = agent_from_checkpoint(checkpoint)
-    method = spec.method_kwargs()
-    rng = np.random.default_rng(seed)
-    faults = [make_fault({j: sample_angle(j, i % NUM_LEVELS, rng) for j in task_joints(task)})
-              for i in range(episodes)]
-    recorder = Recorder(Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=False))
-    out = run_episodes(robot, faults, config, seed=seed, controller=recorder, residual=method["residual"],
-                       residual_bound=method["residual_bound"])
-    observations, actions = torch.stack(recorder.observations, 1), torch.stack(recorder.actions, 1)
-    pieces, returns = [], []
-    for i, (data, _) in enumerate(out):
-        steps = len(data["reward"])
-        reward = torch.as_tensor(data["reward"], dtype=torch.float32)[:, None]
-        pieces.append(TensorDict({
-            keys.OBSERVATION_ACTOR: observations[i, :steps], keys.ACTION: actions[i, :steps],
-            keys.REWARD: reward,
-            keys.RETURN_TO_GO: torch.as_tensor(returns_to_go(data["reward"]), dtype=torch.float32)[:, None],
-            keys.EPISODE_STEP: torch.arange(steps),
-        }, batch_size=[steps]))
-        returns.append(float(reward.sum()))
-    return pieces, returns
 
 
 def make_buffer(capacity: int, *, context: int, batch_size: int) -> TensorDictReplayBuffer:
