@@ -61,11 +61,13 @@ def test_fig9_runs_on_rough_ground(smoke_figures):
     assert (smoke_figures / "out" / "fig9_com_trajectories.png").stat().st_size > 10_000
 
 
-def test_fig10_reads_1200_contexts(smoke_figures):
+def test_fig10_reads_a_context_per_joint_and_seed(smoke_figures):
     summary = read(smoke_figures, "fig10.json")
     confusion = np.array(summary["confusion"])
-    assert confusion.sum() == summary["contexts"] == 1200
-    assert (confusion.sum(axis=1) == 300).all()  # 100 per joint, three joints per leg
+    per_joint = summary["per_joint"]
+    assert per_joint == 10  # a smoke run's figure; 100 (1,200 contexts) for any other preset
+    assert confusion.sum() == summary["contexts"] == 12 * per_joint
+    assert (confusion.sum(axis=1) == 3 * per_joint).all()  # three joints per leg
     assert summary["misclassified"] == 1200 - np.trace(confusion)
     assert (smoke_figures / "out" / "fig10_latent.png").stat().st_size > 10_000
 

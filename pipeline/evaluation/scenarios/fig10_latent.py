@@ -35,6 +35,8 @@ from pipeline.world.robots import JOINT_NAMES, LEGS  # noqa: E402
 
 RUNS = {"meta_sac": DIAGONAL}
 PER_JOINT = 100
+SMOKE_PER_JOINT = 10
+"""A smoke run's figure reads 120 contexts: building 1,200 simulators takes minutes."""
 CONTEXT_SEED = 10_000
 """Seeds of the contexts' angles, simulators and noise: far from every training seed."""
 MARKERS = {"ab": "o", "hip": "^", "knee": "s"}
@@ -75,7 +77,9 @@ def knn_accuracy(z: np.ndarray, joints: np.ndarray) -> dict:
 
 def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
     """Writes ``fig10_latent.png`` and ``fig10.json``."""
-    data = latent_contexts(run_dirs["meta_sac"])
+    with open(os.path.join(run_dirs["meta_sac"], "config.json")) as f:
+        per_joint = SMOKE_PER_JOINT if json.load(f)["preset"] == "smoke" else PER_JOINT
+    data = latent_contexts(run_dirs["meta_sac"], per_joint)
     n = len(data["z"])
     embedded = TSNE(n_components=2, perplexity=30, init="pca", random_state=0).fit_transform(data["z"])
     confusion = np.zeros((len(LEGS), len(LEGS)), dtype=int)
@@ -111,7 +115,7 @@ def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
     plt.close(fig)
 
     knn = knn_accuracy(data["z"], data["joint"])
-    summary = {"run": os.path.basename(run_dirs["meta_sac"]), "contexts": n, "per_joint": PER_JOINT,
+    summary = {"run": os.path.basename(run_dirs["meta_sac"]), "contexts": n, "per_joint": per_joint,
                "angles": f"uniform over curriculum level {NUM_LEVELS - 1}", "context_seed": CONTEXT_SEED,
                "legs": list(LEGS), "confusion": confusion.tolist(), "misclassified": wrong,
                "recognizer_accuracy": float(np.trace(confusion) / n),
