@@ -26,7 +26,15 @@ class DTPolicy(nn.Module):
         config = DecisionTransformer.DTConfig(n_embd=embed, n_layer=layers, n_head=heads, n_inner=4 * embed,
                                               activation="relu", n_positions=3 * context,
                                               resid_pdrop=dropout, attn_pdrop=dropout)
-        self.dt = DTActor(state_dim=obs_dim, action_dim=action_dim, transformer_config=config)
+        # GPT2Config warns about its text-token ids, which a DT never uses: keep the console clean.
+        from transformers.utils import logging as hf_logging
+
+        verbosity = hf_logging.get_verbosity()
+        hf_logging.set_verbosity_error()
+        try:
+            self.dt = DTActor(state_dim=obs_dim, action_dim=action_dim, transformer_config=config)
+        finally:
+            hf_logging.set_verbosity(verbosity)
         self.bound, self.return_scale, self.context = float(bound), float(return_scale), int(context)
         self.register_buffer("obs_mean", torch.zeros(obs_dim))
         self.register_buffer("obs_std", torch.ones(obs_dim))
