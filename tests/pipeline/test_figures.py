@@ -68,7 +68,7 @@ def test_fig10_reads_a_context_per_joint_and_seed(smoke_figures):
     assert per_joint == 10  # a smoke run's figure; 100 (1,200 contexts) for any other preset
     assert confusion.sum() == summary["contexts"] == 12 * per_joint
     assert (confusion.sum(axis=1) == 3 * per_joint).all()  # three joints per leg
-    assert summary["misclassified"] == 1200 - np.trace(confusion)
+    assert summary["misclassified"] == summary["contexts"] - np.trace(confusion)
     assert (smoke_figures / "out" / "fig10_latent.png").stat().st_size > 10_000
 
 
