@@ -31,14 +31,12 @@ def draw(run_dirs: dict[str, str], out_dir: str) -> dict:
                               f"Fig. 8 (a, c): COM with an FL joint stuck, heading pi/4, {robot}")
     means = case_means(results)["train"]
     method = results["method"]
+    melv = {(r["task"], r["case"], r["method"]): r["MELV"] for r in results["records"]}
+    joints = results["splits"]["train"]
+    improved = {case: sum(melv[(t, case, method)] > melv[(t, case, BASELINE)] for t in joints)
+                for case in results["cases"]}
     summary = {"run": os.path.basename(run_dir), "method": method, "cases": results["cases"],
-               "means_over_12_joints": means, "trajectories": paths,
-               "joints_improved": {case: sum(
-                   next(r["MELV"] for r in results["records"] if r["task"] == t and r["case"] == case
-                        and r["method"] == method)
-                   > next(r["MELV"] for r in results["records"] if r["task"] == t and r["case"] == case
-                          and r["method"] == BASELINE) for t in results["splits"]["train"])
-                   for case in results["cases"]}}
+               "means_over_12_joints": means, "trajectories": paths, "joints_improved": improved}
     summary["headline"] = "; ".join(
         f"case {c}: MELV {v[BASELINE]['MELV']:.3f} -> {v[method]['MELV']:.3f}, "
         f"MERP {v[BASELINE]['MERP']:.3f} -> {v[method]['MERP']:.3f} "
