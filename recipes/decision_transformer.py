@@ -39,7 +39,7 @@ from pipeline.learn.collection import COLLECTORS  # noqa: E402
 from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
-from pipeline.learn.validation import check_choices, check_numbers, training_tasks  # noqa: E402
+from pipeline.learn.validation import LOGGERS, check_choices, check_numbers, training_tasks  # noqa: E402
 from pipeline.world import keys  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402
@@ -129,7 +129,7 @@ def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
 def validate(cfg: Config) -> None:
     check_numbers(cfg)
     check_choices(cfg, {"experiment": ("forward",), "target_return": TARGET_RETURNS,
-                        "logger": ("wandb", "csv", "none"), "collector": COLLECTORS})
+                        "logger": LOGGERS, "collector": COLLECTORS})
     make_robot(cfg.robot, cfg.urdf)
 
 
