@@ -67,8 +67,10 @@ class Config:
     speed: float = 0.5
     episode_seconds: float = 10.0
     """Length of the dataset's episodes."""
-    expert_frames: int = 40_000
-    """Environment frames per expert (one robot on one task)."""
+    expert_frames: int = 80_000
+    """Environment frames per expert (one robot on one task). 40k (a quarter of meta-SAC's
+    quick budget, the same frames per task) left the experts' own-task MELV at 0.11-0.69 with
+    no upward trend and the FL_hip expert below Ref-Only, so the experts get twice that."""
     expert_seed: int = 0
     """The experts' and the dataset's seed, shared by every DT seed."""
     experts_dir: str = "runs/dt-experts"
@@ -117,7 +119,7 @@ PRESETS = {
                   batch_size=4, updates=20, warmup_updates=5, eval_seeds=(0,), eval_seconds=1.0,
                   checkpoint_every=10, logger="none"),
     "quick": {},
-    "paper": dict(updates=100_000, embed=256, layers=4, heads=4, warmup_updates=10_000,
+    "paper": dict(expert_frames=500_000, updates=100_000, embed=256, layers=4, heads=4, warmup_updates=10_000,
                   checkpoint_every=5_000),
 }
 
