@@ -45,6 +45,10 @@ NUMERIC_RULES: dict[str, tuple] = {
     "dropout": (0, True, 1, False),
     "updates": POSITIVE, "weight_decay": NON_NEGATIVE, "warmup_updates": POSITIVE, "grad_clip": POSITIVE,
     "return_scale": POSITIVE,
+    # recipes/grbal.py, fadm.py, rebal.py
+    "rounds": POSITIVE, "fit_updates": POSITIVE, "history": POSITIVE, "future": POSITIVE, "hidden": POSITIVE,
+    "members": POSITIVE, "inner_lr": POSITIVE, "gru_hidden": POSITIVE, "rollout_weight": NON_NEGATIVE,
+    "horizon": POSITIVE, "candidates": POSITIVE, "plan_iterations": POSITIVE, "top_k": POSITIVE,
 }
 """Field name -> valid range; tuple fields (hidden sizes, seeds) apply it to each element."""
 

@@ -1,0 +1,29 @@
+"""ReBAL: a recurrent dynamics model that learns its own update rule from the last M
+transitions, with MPC (section IV-C, ref. [11]).
+
+    python recipes/rebal.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is grbal.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.grbal import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
+from recipes.grbal import Config as GrBALConfig  # noqa: E402
+
+
+@dataclass
+class Config(GrBALConfig):
+    recipe: str = "rebal"
+    method: str = "ReBAL"
+    learner: str = "rebal"  # a GRU over the last M transitions conditions the MLP
+
+
+if __name__ == "__main__":
+    cli(Config)
