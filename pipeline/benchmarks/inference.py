@@ -30,6 +30,22 @@ PAPER_STEP_MS = 0.6
 """The paper's policy inference time per step (section IV-F, Table V)."""
 PAPER_DT_STEP_MS = 1.0
 """The paper's Decision Transformer, Table V."""
+PAPER_MPC_STEP_MS = {"fadm": 87.5, "grbal": 196.8, "rebal": 180.4}
+"""The paper's model-based baselines, Table V."""
+_MPC_COMMON = dict(history=16, residual_bound=0.15, speed=0.5, inner_lr=0.01, gru_hidden=128,
+                   rollout_weight=0.0, members=1, plan_iterations=1, top_k=1)
+MPC_SIZES = {
+    "grbal": {"quick": dict(hidden=(256, 256), horizon=8, candidates=200),
+              "paper": dict(hidden=(512, 512), horizon=10, candidates=1000)},
+    "rebal": {"quick": dict(hidden=(256, 256), horizon=8, candidates=200),
+              "paper": dict(hidden=(512, 512), horizon=10, candidates=1000)},
+    "fadm": {"quick": dict(hidden=(256, 256), horizon=8, candidates=64, members=3, plan_iterations=3,
+                           top_k=8),
+             "paper": dict(hidden=(512, 512), horizon=10, candidates=500, members=5, plan_iterations=5,
+                           top_k=50)},
+}
+"""recipes/grbal.py's, rebal.py's and fadm.py's quick and paper presets (a test keeps them
+equal; library code does not import recipes)."""
 NETWORKS = {
     "quick": dict(actor_hidden=(256, 256), critic_hidden=(256, 256)),  # the make-train preset
     "paper": {},  # Table II: [300, 300, 300]
@@ -113,13 +129,20 @@ def _measure(agent, robot, policy, calls, rounds, context_steps) -> dict:
 
     cases = {"rag_only": rag, "onnx_step": onnx_step, "torch_step": torch_step,
              "onnx_adapt": onnx_adapt, "torch_adapt": torch_adapt, "torch_dt_step": torch_dt_step}
+    cases.update(_mpc_cases(rag))
     samples = {k: [] for k in cases}
-    for fn in cases.values():
-        for _ in range(50):
+    per_round = {}
+    for name, fn in cases.items():
+        start = time.perf_counter()
+        fn()
+        one = time.perf_counter() - start
+        # An MPC step takes 10-1000 ms: about 0.5 s of calls per round, at least 2.
+        per_round[name] = calls if one < 0.005 else max(2, min(calls, int(0.5 / one)))
+        for _ in range(49 if one < 0.005 else 1):
             fn()  # warm-up
     for _ in range(rounds):
         for name, fn in cases.items():
-            for _ in range(calls):
+            for _ in range(per_round[name]):
                 start = time.perf_counter()
                 fn()
                 samples[name].append(time.perf_counter() - start)
@@ -127,8 +150,24 @@ def _measure(agent, robot, policy, calls, rounds, context_steps) -> dict:
     onnx, eager = out["onnx_step"]["median_ms"], out["torch_step"]["median_ms"]
     return {**out, "context_steps": context_steps, "paper_step_ms": PAPER_STEP_MS,
             "dt_context": dt.context, "paper_dt_step_ms": PAPER_DT_STEP_MS,
+            "paper_mpc_step_ms": PAPER_MPC_STEP_MS,
             "speedup_vs_paper": PAPER_STEP_MS / onnx, "onnx_vs_torch": onnx / eager,
             "actor_hidden": list(agent.config.actor_hidden)}
+
+
+def _mpc_cases(rag) -> dict:
+    """One MPC step of each model-based baseline at its quick and paper sizes (untrained
+    weights: the time does not depend on them): the RAG, adapting to 16 transitions, one plan."""
+    from pipeline.learn.mbrl.runs import learner_from_config, mpc_step
+
+    cases = {}
+    for method, presets in MPC_SIZES.items():
+        for preset, sizes in presets.items():
+            torch.manual_seed(0)
+            config = {**_MPC_COMMON, "learner": method, **sizes}
+            plan = mpc_step(learner_from_config(config).eval(), config)
+            cases[f"mpc_{method}_{preset}"] = lambda plan=plan: rag() + plan()
+    return cases
 
 
 def report(result: dict) -> str:
@@ -146,4 +185,11 @@ def report(result: dict) -> str:
                  f"faster (target >= 5x); ONNX / torch = {result['onnx_vs_torch']:.2f} (target <= 1)")
     lines.append(f"DT step {result['torch_dt_step']['median_ms']:.3f} ms against the paper's "
                  f"{result['paper_dt_step_ms']} ms")
+    for method, presets in MPC_SIZES.items():
+        for preset, sizes in presets.items():
+            r = result[f"mpc_{method}_{preset}"]
+            plan = (f"{sizes['candidates']}x{sizes.get('plan_iterations', 1)} sequences of "
+                    f"{sizes['horizon']} steps, model {'x'.join(map(str, sizes['hidden']))}")
+            lines.append(f"  {method} {preset:5s} MPC step ({plan}): median {r['median_ms']:.1f} ms "
+                         f"({r['calls']} calls) against the paper's {PAPER_MPC_STEP_MS[method]} ms")
     return "\n".join(lines)

@@ -3,8 +3,10 @@
 A step is what each method computes every 50 Hz step from the state it reads: the
 RAG and the actor (joint residual), the RAG's foot targets, the actor and IK
 (foothold), the actor alone (NoRef), the RAG alone (Ref-Only), the RAG and the DT over a
-full context (DT). Methods are
-interleaved round by round so that load on the shared machine hits all alike.
+full context (DT), the RAG, the adaptation to the last M transitions and one MPC plan
+(FADM, GrBAL, ReBAL). Methods are interleaved round by round so that load on the shared
+machine hits all alike; a method slower than about 10 ms a step gets fewer calls (at least
+10 a round) so that the table takes minutes, not hours.
 """
 
 from __future__ import annotations
@@ -43,6 +45,21 @@ def _dt_step(checkpoint: str, rag_update, gait, bound: float):
     return step, f"RAG + DT over a context of {k} steps"
 
 
+def _mpc_step(checkpoint: str, rag_update, gait, bound: float):
+    """A model-based method's step: the RAG, adapting to a full history of M transitions,
+    one plan over the run's candidates and horizon."""
+    from pipeline.learn.mbrl.runs import mpc_step_from_checkpoint
+
+    plan, config = mpc_step_from_checkpoint(checkpoint)
+
+    def step():
+        rag_update()
+        return compose_command(gait.command(), plan(), bound)
+    what = "MPC by CEM" if config["plan_iterations"] > 1 else "MPC by random shooting"
+    sequences = f"{config['candidates']}x{config['plan_iterations']} sequences of {config['horizon']} steps"
+    return step, f"RAG + adapt to {config['history']} steps + {what} ({sequences})"
+
+
 def _step_fn(run: dict):
     from pipeline.learn.runspec import agent_from_checkpoint
 
@@ -67,6 +84,8 @@ def _step_fn(run: dict):
     bound = float(config["residual_bound"])
     if config.get("recipe") == "decision_transformer":
         return _dt_step(ckpt, rag_update, gait, bound)
+    if config.get("learner") in ("fadm", "grbal", "rebal"):
+        return _mpc_step(ckpt, rag_update, gait, bound)
     agent, _, _ = agent_from_checkpoint(ckpt)
     actor = agent.deterministic_actor().eval()
     obs, z = torch.zeros(1, 37), torch.zeros(1, agent.config.latent_dim)
@@ -102,12 +121,18 @@ def inference_table(runs: list[dict], *, calls: int = 300, rounds: int = 5) -> d
         built = {method: _step_fn(run) for method, run in first.items()}
         fns = {m: f for m, f in built.items() if f[0] is not None}
         samples = {m: [] for m in fns}
-        for fn, _ in fns.values():
-            for _ in range(30):
+        per_round = {}
+        for method, (fn, _) in fns.items():
+            start = time.perf_counter()
+            for _ in range(3):
+                fn()
+            one = (time.perf_counter() - start) / 3
+            per_round[method] = calls if one < 0.01 else max(10, min(calls, int(calls * 0.01 / one)))
+            for _ in range(27 if one < 0.01 else 0):
                 fn()
         for _ in range(rounds):
             for method, (fn, _) in fns.items():
-                for _ in range(calls):
+                for _ in range(per_round[method]):
                     start = time.perf_counter()
                     fn()
                     samples[method].append(time.perf_counter() - start)

@@ -20,7 +20,8 @@ class Method:
     """What the action means: a key of ``pipeline.envs.stack.RESIDUALS``."""
     loss: str | None
     """A key of ``pipeline.learn.losses.LOSSES``; None for a method that does not learn
-    (Ref-Only) or learns with its recipe's own loss (DT: TorchRL's ``DTLoss``)."""
+    (Ref-Only) or learns with its recipe's own loss (DT: TorchRL's ``DTLoss``; the
+    model-based methods: their dynamics model's, ``pipeline.learn.mbrl.learners``)."""
     color: str
     """Its colour in every comparison plot (a matplotlib colour)."""
 
@@ -34,6 +35,9 @@ METHODS: tuple[Method, ...] = (
     Method("noref_meta_sac", "NoRef+MetaRL", "standing", "meta_sac", "C5"),
     Method("foothold_meta_sac", "Foothold+MetaRL", "foothold", "meta_sac", "C6"),
     Method("decision_transformer", "DT", "joint", None, "C7"),
+    Method("fadm", "FADM", "joint", None, "C8"),
+    Method("grbal", "GrBAL", "joint", None, "C9"),
+    Method("rebal", "ReBAL", "joint", None, "saddlebrown"),
 )
 BY_RECIPE = {m.recipe: m for m in METHODS}
 BY_LABEL = {m.label: m for m in METHODS}

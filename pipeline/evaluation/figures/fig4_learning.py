@@ -47,7 +47,10 @@ def plot_learning(runs: list[dict], path: str) -> None:
     ax.set_xlabel("environment steps (all robots)")
     ax.set_ylabel("episode return (reward per step x steps per episode)")
     ax.set_title("Training reward: mean over seeds, band min-max (15-round trailing mean)")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # methods without a training-reward history draw nothing
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no run has a training-reward history", ha="center", transform=ax.transAxes)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -10,6 +10,8 @@ joint's held angle) stays out of its reach, in training and at test time.
 
 from __future__ import annotations
 
+import warnings
+
 import torch
 from tensordict import TensorDict
 
@@ -61,7 +63,10 @@ class MPCController:
         else:
             cond = self.learner.adapt(self._history(n))
             plan = planning_input(state, self.target_vel.expand(n, 2), cond)
-            action = self.planner(plan)[keys.ACTION]
+            with warnings.catch_warnings():
+                # Random shooting (one elite): CEMPlanner's std of one sample warns, unused.
+                warnings.filterwarnings("ignore", message=r"std\(\): degrees of freedom")
+                action = self.planner(plan)[keys.ACTION]
         self._state, self._action = state, action
         return td.set(keys.ACTION, self.bound * action)
 

@@ -10,6 +10,7 @@ from pipeline.learn import dt_dataset
 from pipeline.learn.checkpoint import load_checkpoint
 from pipeline.learn.mbrl.controller import MPCController
 from pipeline.learn.mbrl.learners import S_NEXT, A, Learner, S, make_learner
+from pipeline.learn.mbrl.planning import STATE_DIM
 from pipeline.world import keys
 
 MBRL_FORMAT = "motorstuck-mbrl/1"
@@ -57,3 +58,24 @@ def add_episodes(store, episodes: list[TensorDict], first_id: int) -> int:
 def windows(store, batch_size: int, window: int) -> dict:
     batch = dt_dataset.sample_contexts(store, batch_size, window)
     return {k: batch[k] for k in (S, A, S_NEXT)}
+
+
+def mpc_step(learner: Learner, config: dict):
+    """``plan()``: one control step of the config's MPC for one robot whose last M transitions
+    are known (zeros: the cost does not depend on the values), returning its residual."""
+    controller = make_controller(config, learner, (config["speed"], 0.0))
+    controller.reset(None)
+    step = {S: torch.zeros(1, STATE_DIM), A: torch.zeros(1, 12), S_NEXT: torch.zeros(1, STATE_DIM)}
+    controller.past = [step] * config["history"]
+    td = TensorDict({keys.OBSERVATION_ACTOR: torch.zeros(1, keys.STATE_DIM), keys.Q_REF: torch.zeros(1, 12)},
+                    batch_size=[1])
+
+    def plan():
+        return controller.act(td)[keys.ACTION][0].numpy()
+    return plan
+
+
+def mpc_step_from_checkpoint(path: str):
+    """``mpc_step`` of a trained run, and its config."""
+    learner, config = mpc_from_checkpoint(path)
+    return mpc_step(learner, config), config
