@@ -10,9 +10,15 @@ import torch
 from tensordict import TensorDict
 
 from pipeline.learn.mbrl.controller import MPCController
-from pipeline.learn.mbrl.learners import A, S, S_NEXT, damage_features, make_learner
-from pipeline.learn.mbrl.planning import (OBS_DIM, STATE_DIM, LearnedModelEnv, make_planner,
-                                          planning_input, planning_reward)
+from pipeline.learn.mbrl.learners import S_NEXT, A, S, damage_features, make_learner
+from pipeline.learn.mbrl.planning import (
+    OBS_DIM,
+    STATE_DIM,
+    LearnedModelEnv,
+    make_planner,
+    planning_input,
+    planning_reward,
+)
 from pipeline.world import keys
 
 SMALL = dict(hidden=(32, 32), members=1, bound=0.15, inner_lr=0.01, gru_hidden=8, rollout_weight=0.0)
