@@ -3,7 +3,7 @@ the reward the planner can score from a predicted state.
 
 The planner's state is what the robot observes, the actor's (noisy) 37-dim state, plus the
 RAG's reference command q_ref (12): the model predicts both, since q_ref over the horizon
-depends on the closed-loop gait it cannot see otherwise (paper decision 23). Its action is
+depends on the closed-loop gait it cannot see otherwise (paper decision 22). Its action is
 the same RAG residual as every other method's, in units of the bound ([-1, 1], so that
 ``CEMPlanner``'s N(0, 1) first proposal covers it; the controller scales it back).
 """
