@@ -7,8 +7,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from pipeline.evaluation.episodes import run_episodes
-from pipeline.learn.adaptation import Adaptive
+from pipeline.evaluation.policy_rollout import checkpoint_episodes
 from pipeline.learn.dt_dataset import returns_to_go
 from pipeline.learn.runspec import agent_from_checkpoint
 from pipeline.world import keys
@@ -46,13 +45,11 @@ def expert_episodes(checkpoint: str, task: str, *, episodes: int, config: EnvCon
     stuck angles drawn from the curriculum's levels in turn (0, 1, .., 4, 0, ..); returns
     one TensorDict [steps] per episode and the episodes' returns."""
     agent, robot, spec = agent_from_checkpoint(checkpoint)
-    method = spec.method_kwargs()
     rng = np.random.default_rng(seed)
     faults = [make_fault({j: sample_angle(j, i % NUM_LEVELS, rng) for j in task_joints(task)})
               for i in range(episodes)]
-    recorder = Recorder(Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=False))
-    out = run_episodes(robot, faults, config, seed=seed, controller=recorder, residual=method["residual"],
-                       residual_bound=method["residual_bound"])
+    out, recorder = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed, use_context=False,
+                                        wrap=Recorder)
     observations, actions = torch.stack(recorder.observations, 1), torch.stack(recorder.actions, 1)
     pieces, returns = [], []
     for i, (data, _) in enumerate(out):

@@ -5,12 +5,28 @@ from __future__ import annotations
 
 import dataclasses
 
-from pipeline.evaluation.episodes import run_episode
+from pipeline.evaluation.episodes import run_episodes
 from pipeline.learn.adaptation import Adaptive
-from pipeline.learn.runspec import agent_from_checkpoint
+from pipeline.learn.runspec import RunSpec, agent_from_checkpoint
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import RobotSpec
+
+
+def checkpoint_episodes(agent, spec: RunSpec, robot: RobotSpec, faults: list[Fault], config: EnvConfig, *,
+                        true_legs: list[str | None] | None = None, seed: int = 0, ref_leg: str = "FL",
+                        use_context: bool | None = None, wrap=None):
+    """A trained policy's episodes as its method runs it (Algorithm 2 where the method has a
+    context, its residual and bound): (``run_episodes``' results, the controller).
+    ``use_context`` overrides the method's; ``wrap(controller)`` may wrap the controller
+    (the DT dataset's ``Recorder``)."""
+    method = spec.method_kwargs()
+    controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=true_legs,
+                          use_context=method["use_context"] if use_context is None else use_context)
+    controller = wrap(controller) if wrap is not None else controller
+    out = run_episodes(robot, faults, config, ref_leg=ref_leg, seed=seed, controller=controller,
+                       residual=method["residual"], residual_bound=method["residual_bound"])
+    return out, controller
 
 
 def run_checkpoint(path: str, robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
@@ -18,11 +34,8 @@ def run_checkpoint(path: str, robot: RobotSpec, fault: Fault, config: EnvConfig,
     """(rollout arrays, metrics, the method's label, the config it ran): the sim runs as the
     policy was trained (held or ramped commands)."""
     agent, _, spec = agent_from_checkpoint(path, urdf=urdf)
-    method = spec.method_kwargs()
-    controller = Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=method["use_context"],
-                          true_legs=[fault.injured_legs[0] if fault.joints else None])
     config = dataclasses.replace(config, sim=dataclasses.replace(config.sim, command_ramp=spec.command_ramp))
-    data, metrics = run_episode(robot, fault, config, ref_leg=ref_leg, seed=seed, controller=controller,
-                                residual=method["residual"], residual_bound=method["residual_bound"])
+    (data, metrics), = checkpoint_episodes(agent, spec, robot, [fault], config, ref_leg=ref_leg, seed=seed,
+                                           true_legs=[fault.injured_legs[0] if fault.joints else None])[0]
     metrics["checkpoint"] = path
-    return data, metrics, method["method"], config
+    return data, metrics, spec.method_kwargs()["method"], config

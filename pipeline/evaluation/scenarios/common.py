@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from pipeline.evaluation.episodes import run_episodes  # noqa: E402
 from pipeline.evaluation.evaluate import BASELINE  # noqa: E402
-from pipeline.learn.adaptation import Adaptive  # noqa: E402
+from pipeline.evaluation.policy_rollout import checkpoint_episodes  # noqa: E402
 from pipeline.learn.runspec import agent_from_checkpoint  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.faults import case_fault, task_joints, task_leg  # noqa: E402
@@ -36,13 +36,10 @@ def policy_episodes(run_dir: str, tasks, case: str, config: EnvConfig | None = N
     agent, robot, spec = agent_from_checkpoint(checkpoint_path(run_dir))
     config = config or spec.eval_env_config()
     faults = [case_fault(task_joints(t), case) for t in tasks]
-    method = spec.method_kwargs()
-    controller = Adaptive(agent, adapt_steps=spec.adapt_steps, use_context=method["use_context"],
-                          true_legs=[task_leg(t) for t in tasks])
     ref = run_episodes(robot, faults, config, seed=seed)
-    learned = run_episodes(robot, faults, config, seed=seed, controller=controller,
-                           residual=method["residual"], residual_bound=method["residual_bound"])
-    return ref, learned, method["method"], config
+    learned, _ = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed,
+                                     true_legs=[task_leg(t) for t in tasks])
+    return ref, learned, spec.method_kwargs()["method"], config
 
 
 def tracking(base_pos: np.ndarray, config: EnvConfig) -> dict:

@@ -24,10 +24,9 @@ from sklearn.manifold import TSNE  # noqa: E402
 from sklearn.model_selection import cross_val_predict  # noqa: E402
 from sklearn.neighbors import KNeighborsClassifier  # noqa: E402
 
-from pipeline.evaluation.episodes import run_episodes  # noqa: E402
+from pipeline.evaluation.policy_rollout import checkpoint_episodes  # noqa: E402
 from pipeline.evaluation.scenarios.common import checkpoint_path  # noqa: E402
 from pipeline.evaluation.scenarios.runs import DIAGONAL  # noqa: E402
-from pipeline.learn.adaptation import Adaptive  # noqa: E402
 from pipeline.learn.runspec import agent_from_checkpoint  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
 from pipeline.world.faults import NUM_LEVELS, joint_kind, make_fault, sample_angle  # noqa: E402
@@ -48,15 +47,13 @@ def latent_contexts(run_dir: str, per_joint: int = PER_JOINT, seed: int = CONTEX
     agent, robot, spec = agent_from_checkpoint(checkpoint_path(run_dir))
     base = spec.eval_env_config()
     config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
-    method = spec.method_kwargs()
     rng = np.random.default_rng(seed)
     zs, joints, predicted = [], [], []
     for j, joint in enumerate(JOINT_NAMES):
         faults = [make_fault({joint: sample_angle(joint, NUM_LEVELS - 1, rng)}) for _ in range(per_joint)]
         leg = joint.split("_")[0]
-        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=[leg] * per_joint)
-        run_episodes(robot, faults, config, seed=seed + j, controller=controller, residual=method["residual"],
-                     residual_bound=method["residual_bound"])
+        _, controller = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed + j,
+                                            true_legs=[leg] * per_joint, use_context=True)
         if controller.predicted is None:
             raise RunFailure(f"every robot with {joint} stuck fell before {spec.adapt_steps} context steps")
         zs.append(controller.z.numpy())
