@@ -76,7 +76,12 @@ class Config:
     """What the action means: joint (RAG + residual), foothold (IK of RAG feet + offset, m),
     standing (standing pose + residual: no RAG)."""
     loss: str = "meta_sac"
-    """meta_sac (eqs. 2-7 on TorchRL's SACLoss) or redq (TorchRL's REDQLoss; needs no context)."""
+    """meta_sac (eqs. 2-7 on TorchRL's SACLoss), meta_redq (the same with REDQ's critic
+    ensemble, ``num_critics`` and ``critic_subset``) or redq (TorchRL's REDQLoss; no context)."""
+    num_critics: int = 2
+    """Q nets (meta_redq: REDQ's ensemble, 10 in its paper; meta_sac always uses the twin 2)."""
+    critic_subset: int = 2
+    """meta_redq: how many of the Q nets, drawn afresh each step, give V's target minimum."""
     robot: str = "a1"
     """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
     urdf: str | None = None

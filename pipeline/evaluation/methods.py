@@ -38,6 +38,9 @@ METHODS: tuple[Method, ...] = (
     Method("fadm", "FADM", "joint", None, "C8"),
     Method("grbal", "GrBAL", "joint", None, "C9"),
     Method("rebal", "ReBAL", "joint", None, "saddlebrown"),
+    Method("redq_train_tasks", "REDQ-train", "joint", "redq", "lightcoral"),
+    Method("redq_noref", "REDQ-NoRef", "standing", "redq", "darkred"),
+    Method("meta_redq", "Ref+MetaREDQ", "joint", "meta_redq", "darkviolet"),
 )
 BY_RECIPE = {m.recipe: m for m in METHODS}
 BY_LABEL = {m.label: m for m in METHODS}

@@ -30,8 +30,16 @@ def _redq(cfg, agent) -> torch.nn.Module:
     return REDQAgentLoss(latent_dim=cfg.latent_dim, **_common(cfg, agent))
 
 
+def _meta_redq(cfg, agent) -> torch.nn.Module:
+    return MetaSACLoss(value=agent.value, encoder=agent.encoder, recognizer=agent.recognizer,
+                       kl_weight=cfg.kl_weight, recognizer_trains_encoder=cfg.recognizer_trains_encoder,
+                       use_context=cfg.use_context, num_qvalue_nets=cfg.num_critics,
+                       sub_sample_len=cfg.critic_subset, **_common(cfg, agent))
+
+
 LOSSES: dict[str, Callable] = {
     "meta_sac": _meta_sac,
+    "meta_redq": _meta_redq,
     "redq": _redq,
 }
 """Loss name -> builder ``(recipe config, agent) -> loss module``."""

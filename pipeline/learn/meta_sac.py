@@ -83,6 +83,47 @@ class _PaperSACLoss(SACLoss):
         return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
 
 
+class _EnsembleSACLoss(_PaperSACLoss):
+    """REDQ's critic ensemble (Chen et al. 2021) inside meta-SAC: N Q nets all regress on the
+    V target, V's target takes the minimum over a random ``sub_sample_len`` of them (fresh
+    each step), and the actor maximises their mean. Written here rather than with TorchRL's
+    ``REDQLoss``: that loss has no value net and evaluates the actor's and the critics' terms
+    on one batch, so z cannot reach the critic loss with its graph and the actor's detached
+    (meta-SAC's gradient routing); the V net and the routing are meta-SAC's own."""
+
+    sub_sample_len = 2
+    subset_generator: torch.Generator | None = None
+    """Its own stream for the subsets, so they change while every other draw is held fixed."""
+
+    def _q_values(self, tensordict: TensorDictBase, params) -> torch.Tensor:
+        td = self._vmap_qnetworkN0(tensordict, params)
+        return td.get(self.tensor_keys.state_action_value).squeeze(-1)  # [num_q, B]
+
+    def value_loss(self, tensordict: TensorDictBase):
+        in_keys = list(dict.fromkeys([*self.value_network.in_keys, *self.actor_network.in_keys]))
+        td = tensordict.select(*in_keys, strict=False).detach()
+        with self.value_network_params.to_module(self.value_network, preserve_module_state=False):
+            self.value_network(td)
+        pred = td.get(self.tensor_keys.value).squeeze(-1)
+        with self.target_actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            dist = self.actor_network.get_dist(td)
+        action, log_p = compute_rsample_log_prob(dist)
+        td.set(self.tensor_keys.action, action, inplace=False)
+        q = self._q_values(td, self.target_qvalue_network_params)
+        subset = torch.randperm(q.shape[0], generator=self.subset_generator)[: self.sub_sample_len]
+        target = (q[subset].min(0)[0] - self._alpha * log_p).detach()
+        return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
+
+    def actor_loss(self, tensordict: TensorDictBase):
+        with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            dist = self.actor_network.get_dist(tensordict)
+        action, log_p = compute_rsample_log_prob(dist)
+        td_q = tensordict.select(*self.qvalue_network.in_keys, strict=False)
+        td_q.set(self.tensor_keys.action, action)
+        mean_q = self._q_values(td_q, self._cached_detached_qvalue_params).mean(0)
+        return (self._alpha * log_p - mean_q).mean(), {"log_prob": log_p.detach()}
+
+
 class MetaSACLoss(nn.Module):
     """All meta-SAC losses for one stacked batch of tasks.
 
@@ -96,19 +137,26 @@ class MetaSACLoss(nn.Module):
                  kl_weight: float = 0.1, alpha_init: float = 1.0, fixed_alpha: bool = False,
                  action_dim: int = 12,
                  action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
-                 recognizer_trains_encoder: bool = False, use_context: bool = True):
+                 recognizer_trains_encoder: bool = False, use_context: bool = True,
+                 num_qvalue_nets: int = 2, sub_sample_len: int | None = None):
+        """``sub_sample_len``: REDQ's critic ensemble of ``num_qvalue_nets`` (``_EnsembleSACLoss``);
+        None: the paper's twin critics, both in the minimum."""
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
         self.use_context = use_context  # False: plain SAC (z = 0; no encoder, KL or recognizer)
         self.kl_weight, self.reward_scale = kl_weight, reward_scale
-        self.sac = _PaperSACLoss(actor_network=actor, qvalue_network=qvalue, value_network=value,
-                                 num_qvalue_nets=2, loss_function="l2", alpha_init=alpha_init,
-                                 fixed_alpha=fixed_alpha,
-                                 target_entropy=action_dim * (math.log(action_bound) - 1.0),
-                                 delay_actor=False, delay_qvalue=False, delay_value=True,
-                                 deactivate_vmap=True)
+        loss_class = _PaperSACLoss if sub_sample_len is None else _EnsembleSACLoss
+        self.sac = loss_class(actor_network=actor, qvalue_network=qvalue, value_network=value,
+                              num_qvalue_nets=num_qvalue_nets, loss_function="l2", alpha_init=alpha_init,
+                              fixed_alpha=fixed_alpha,
+                              target_entropy=action_dim * (math.log(action_bound) - 1.0),
+                              delay_actor=False, delay_qvalue=False, delay_value=True,
+                              deactivate_vmap=True)
         self.sac.gamma = gamma
+        if sub_sample_len is not None:
+            self.sac.sub_sample_len = sub_sample_len
+            self.sac.subset_generator = torch.Generator().manual_seed(int(torch.randint(2**31, ())))
         _ = self.sac.target_entropy  # registered lazily by TorchRL; now, so checkpoints load strictly
 
     def target_updater(self, tau: float) -> SoftUpdate:

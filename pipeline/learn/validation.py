@@ -38,7 +38,7 @@ NUMERIC_RULES: dict[str, tuple] = {
     "encoder_hidden": POSITIVE, "recognizer_hidden": POSITIVE, "actor_hidden": POSITIVE,
     "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
     "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
-    "num_workers": POSITIVE,
+    "num_workers": POSITIVE, "num_critics": POSITIVE, "critic_subset": POSITIVE,
     # recipes/decision_transformer.py
     "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
     "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,
@@ -120,6 +120,9 @@ def validate_config(cfg) -> None:
         training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
+    if getattr(cfg, "loss", None) == "meta_redq" and cfg.critic_subset > cfg.num_critics:
+        raise ConfigError(f"critic-subset {cfg.critic_subset} is more than num-critics {cfg.num_critics}; "
+                          "valid: critic-subset <= num-critics")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"
     if prior_fl and (cfg.residual == "standing" or not cfg.use_context):
         raise ConfigError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "

@@ -16,7 +16,8 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 meta = importlib.import_module("recipes.meta_sac")
 VARIANTS = {"part_sac": "Ref+PartSAC", "full_sac": "Ref+FullSAC", "redq": "REDQ",
-            "noref_meta_sac": "NoRef+MetaRL", "foothold_meta_sac": "Foothold+MetaRL"}
+            "noref_meta_sac": "NoRef+MetaRL", "foothold_meta_sac": "Foothold+MetaRL",
+            "redq_train_tasks": "REDQ-train", "redq_noref": "REDQ-NoRef", "meta_redq": "Ref+MetaREDQ"}
 
 
 RECIPES = sorted(p.stem for p in (ROOT / "recipes").glob("*.py") if not p.stem.startswith("_"))
@@ -72,8 +73,44 @@ def test_variants_differ_in_what_they_claim(runs):
     assert not configs["redq"]["use_context"] and configs["redq"]["loss"] == "redq"
     assert configs["noref_meta_sac"]["residual"] == "standing"
     assert configs["foothold_meta_sac"]["residual"] == "foothold"
+    redq_train, redq_noref, meta_redq = (configs[n] for n in ("redq_train_tasks", "redq_noref", "meta_redq"))
+    assert redq_train["train_tasks"] == "train" and redq_train["loss"] == "redq"
+    assert redq_noref["residual"] == "standing" and redq_noref["train_tasks"] == "all"
+    assert meta_redq["loss"] == "meta_redq" and meta_redq["use_context"]
+    assert meta_redq["train_tasks"] == "train"
+    assert (meta_redq["num_critics"], meta_redq["critic_subset"]) == (10, 2)
     no_ctx = json.loads((Path(runs["part_sac"]["run_dir"]) / "results.json").read_text())
     assert no_ctx["recognizer"]["accuracy"] is None  # no selection module: nothing predicted
+
+
+class _Built(Exception):
+    pass
+
+
+def test_redq_on_the_training_tasks_never_samples_a_test_task(monkeypatch, tmp_path):
+    """The env the recipe builds gets the 4 training tasks only, and its resets draw from them."""
+    from pipeline.envs.stack import env_for_share
+    from pipeline.learn.runspec import task_splits
+
+    seen = {}
+
+    def spy(share, **kwargs):
+        seen["tasks"] = list(kwargs["tasks"])
+        seen["env"] = env_for_share(share, **kwargs)
+        raise _Built
+
+    monkeypatch.setattr(meta, "env_for_share", spy)
+    module = _variant("redq_train_tasks")
+    with pytest.raises(_Built):
+        meta.main(meta.parse(["--preset", "smoke", "--runs-dir", str(tmp_path)], module.Config))
+    train = set(task_splits("forward")["train"])
+    assert set(seen["tasks"]) == train
+    env, drawn = seen["env"], set()
+    for seed in range(12):
+        env.set_seed(seed)
+        drawn |= {seen["tasks"][int(i)] for i in env.reset()["task_id"].reshape(-1)}
+    env.close()
+    assert drawn and drawn <= train
 
 
 def test_redq_trains_the_shared_actor():

@@ -1,5 +1,6 @@
 """The meta-SAC loss: gradient routing, target update, buffers that keep tasks apart, adaptation."""
 
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -29,11 +30,11 @@ def _batch(tasks=T, size=B, fill=None):
                  "terminated": torch.zeros(tasks, size, 1, dtype=torch.bool)}}, [tasks, size])
 
 
-def _loss():
+def _loss(**ensemble):
     torch.manual_seed(0)
     agent = Agent(SMALL)
     loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
-                       recognizer=agent.recognizer)
+                       recognizer=agent.recognizer, **ensemble)
     return agent, loss
 
 
@@ -41,8 +42,10 @@ def _grads(module):
     return [p.grad for p in module.parameters()]
 
 
-def test_gradient_routing():
-    agent, loss = _loss()
+@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 10, "sub_sample_len": 2}],
+                         ids=["meta_sac", "meta_redq"])
+def test_gradient_routing(ensemble):
+    agent, loss = _loss(**ensemble)
     out = loss(_batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1]))
     out["loss_actor"].backward(retain_graph=True)
     assert all(g is None or g.abs().sum() == 0 for g in _grads(agent.encoder))  # actor: z detached
@@ -57,6 +60,23 @@ def test_gradient_routing():
     agent.zero_grad()
     out["loss_kl"].backward()
     assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.encoder))
+
+
+def _value_losses(loss, calls: int = 6) -> set[float]:
+    batch, context, legs = _batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
+    out = set()
+    for _ in range(calls):
+        torch.manual_seed(1)  # the same z and actions every call: only the critic subset may vary
+        out.add(round(float(loss(batch, context, legs)["loss_value"].detach()), 6))
+    return out
+
+
+def test_meta_redq_has_ten_critics_and_a_fresh_target_subset_each_step():
+    _, loss = _loss(num_qvalue_nets=10, sub_sample_len=2)
+    assert loss.sac.qvalue_network_params.batch_size == torch.Size([10])
+    assert len(_value_losses(loss)) > 1  # V's target: the minimum over a fresh 2 of the 10
+    _, every = _loss(num_qvalue_nets=2, sub_sample_len=2)
+    assert len(_value_losses(every)) == 1  # a subset of 2 of 2 is always both
 
 
 def test_update_changes_weights_and_target_follows_slowly():

@@ -1,0 +1,32 @@
+"""Ref+MetaREDQ (beyond the paper): meta-SAC's context encoder, recognizer and adaptation
+with REDQ's critic ensemble (10 Q nets, V's target the minimum of a random 2, the actor on
+their mean), trained on the 4 training tasks only.
+
+    python recipes/meta_redq.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
+from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+
+
+@dataclass
+class Config(MetaSACConfig):
+    recipe: str = "meta_redq"
+    method: str = "Ref+MetaREDQ"
+    loss: str = "meta_redq"  # pipeline.learn.meta_sac._EnsembleSACLoss inside MetaSACLoss
+    num_critics: int = 10  # REDQ's ensemble
+    critic_subset: int = 2  # REDQ's in-target minimisation set
+
+
+if __name__ == "__main__":
+    cli(Config)

@@ -1,0 +1,30 @@
+"""REDQ-NoRef: REDQ over all 8 tasks without the RAG (the standing residual, as NoRef+MetaRL):
+the second controlled run, since the paper does not say that its REDQ uses the RAG.
+
+    python recipes/redq_noref.py [--preset smoke|quick|paper] [--any-field VALUE ...]
+
+The bill of materials is meta_sac.py's; only the config below differs (from redq.py: the residual).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
+from recipes.redq import Config as REDQConfig  # noqa: E402
+
+
+@dataclass
+class Config(REDQConfig):
+    recipe: str = "redq_noref"
+    method: str = "REDQ-NoRef"
+    residual: str = "standing"  # StandingResidual: q* = q_init + a, no RAG
+    residual_bound: float = 0.8  # rad, NoRef+MetaRL's bound (paper decision 15)
+
+
+if __name__ == "__main__":
+    cli(Config)
