@@ -37,7 +37,8 @@ def bench_update_cli(args) -> dict:
           f"(context {result['context_batch_size']}), Table II networks, {args.threads} torch threads: "
           f"project {result['project_ms']:.1f} ms, plain torch {result['plain_ms']:.1f} ms, "
           f"ratio {result['ratio']:.3f} (target <= 1.15)", flush=True)
-    for name, label in (("project_fused_adam", "fused Adam"), ("project_compiled", "compiled + fused Adam")):
+    for name, label in (("project_fused_adam", "fused Adam"), ("project_compiled", "compiled + fused Adam"),
+                        ("project_meta_redq", "Ref+MetaREDQ (10 critics)")):
         if f"{name}_ms" in result:
             print(f"  {label}: {result[f'{name}_ms']:.1f} ms ({result[f'{name}_vs_project']:.2f}x of eager "
                   f"with torch's default Adam; first 3 calls {result['warmup_s'][name]:.1f} s)", flush=True)

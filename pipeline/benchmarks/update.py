@@ -123,15 +123,16 @@ def _data(tasks: int, batch: int, context: int):
 def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: int = 20, rounds: int = 3,
                  config: AgentConfig = AgentConfig(), compile: bool = True) -> dict:
     """Interleaved rounds of: plain torch; the project's step with torch's default Adam, with
-    fused Adam, and (``compile``) with fused Adam and ``torch.compile``d objective. Each keeps
+    fused Adam, Ref+MetaREDQ's step (10 critics, default Adam), and (``compile``) with fused
+    Adam and ``torch.compile``d objective. Each keeps
     its best round; the compile time is the first calls' wall time, reported apart."""
     torch.manual_seed(0)
     raw, td, ctx, legs = _data(tasks, batch, context)
 
-    def project_step(adam: str, compiled: bool):
+    def project_step(adam: str, compiled: bool, **ensemble):
         agent = Agent(config)
         loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
-                           recognizer=agent.recognizer)
+                           recognizer=agent.recognizer, **ensemble)
         optimizer = make_optimizer(loss, agent.actor, lr=3e-4, actor_lr=3e-4, adam=adam)
         step = make_update_step(loss, optimizer, loss.target_updater(5e-3), compile=compiled)
         return lambda: step(td, ctx, legs)
@@ -147,7 +148,9 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
         plain.polyak()
 
     sides = {"plain": plain_step, "project": project_step("default", False),
-             "project_fused_adam": project_step("fused", False)}
+             "project_fused_adam": project_step("fused", False),
+             # Ref+MetaREDQ's step (recipes/meta_redq.py): 10 critics, V's target over a random 2.
+             "project_meta_redq": project_step("default", False, num_qvalue_nets=10, sub_sample_len=2)}
     if compile:
         sides["project_compiled"] = project_step("fused", True)
     warmup_s = {}

@@ -13,6 +13,9 @@ def test_bench_update_reports_both_sides():
     result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL, compile=False)
     assert result["project_ms"] > 0 and result["plain_ms"] > 0
     assert result["ratio"] == pytest.approx(result["project_ms"] / result["plain_ms"])
+    # Ref+MetaREDQ's step, measured in the same run, against meta-SAC's.
+    assert result["project_meta_redq_vs_project"] == pytest.approx(result["project_meta_redq_ms"]
+                                                                   / result["project_ms"])
 
 
 def test_plain_step_trains_every_network():
