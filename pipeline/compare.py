@@ -2,7 +2,7 @@
 
     python -m pipeline.compare --runs runs/A runs/B ... --out DIR
     python -m pipeline.compare --train [--recipes meta_sac part_sac ...] [--seeds 0 1 2]
-        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] --out DIR
+        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] [--robot lite3 --urdf FILE] --out DIR
 
 Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
 ``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
@@ -28,6 +28,7 @@ import sys
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
 from pipeline.evaluation.compare import RECIPES, compare, format_summary, train_all
+from pipeline.world.robots import make_robot
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--parallel", type=int, default=2, help="recipe processes at a time")
     parser.add_argument("--runs-dir", default="runs/comparison")
     parser.add_argument("--inference-calls", type=int, default=300)
+    parser.add_argument("--robot", default="a1", help="the robot every trained recipe runs (--train)")
+    parser.add_argument("--urdf", default=None, help="its URDF (lite3: or LITE3_URDF)")
     args = parser.parse_args(argv)
     try:
         unknown = [r for r in args.recipes if r not in RECIPES]
@@ -50,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
             raise CliError("--parallel must be a positive integer")
         dirs = list(args.runs)
         if args.train:
-            dirs += train_all(args.recipes, args.seeds, args.preset, args.parallel, args.runs_dir, [])
+            make_robot(args.robot, args.urdf)  # a bad robot or URDF: one line before any run starts
+            extra = ["--robot", args.robot] + (["--urdf", args.urdf] if args.urdf else [])
+            dirs += train_all(args.recipes, args.seeds, args.preset, args.parallel, args.runs_dir, extra)
         if not dirs:
             raise CliError("no runs to compare; give --runs DIR ... or --train")
         result = compare(dirs, args.out, inference_calls=args.inference_calls)
