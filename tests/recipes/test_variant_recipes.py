@@ -303,7 +303,8 @@ def test_compare_train_on_lite3_passes_the_robot_to_every_recipe(tmp_path, lite3
     """Skipped (by the fixture) when the Lite3 URDF is absent; the URDF is never copied."""
     argv = [sys.executable, "-m", "pipeline.compare", "--train", "--recipes", "ref_only", "meta_redq",
             "--seeds", "0", "--preset", "smoke", "--parallel", "1", "--runs-dir", str(tmp_path / "runs"),
-            "--out", str(tmp_path / "cmp"), "--inference-calls", "2", "--robot", "lite3", "--urdf", lite3_urdf]
+            "--out", str(tmp_path / "cmp"), "--inference-calls", "2",
+            "--robot", "lite3", "--urdf", lite3_urdf]
     proc = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     for run in ("ref_only__smoke__seed0", "meta_redq__smoke__seed0"):
