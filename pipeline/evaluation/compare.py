@@ -47,6 +47,7 @@ def aggregate(runs: list[dict]) -> dict:
     """Per (method, split, task, case): the runs' values (each the mean over its eval seeds)."""
     values: dict[tuple, dict[str, list]] = {}
     by_method: dict[str, list[str]] = {}
+    eval_seeds: dict[str, set[int]] = {}  # evaluation episodes per cell, per method
     # Ref-Only is deterministic and every run carries its rows: take them from a
     # ref_only run if there is one, else from the first run, and only once.
     own_baseline = any(run["method"] == BASELINE for run in runs)
@@ -61,6 +62,7 @@ def aggregate(runs: list[dict]) -> dict:
             slot["MELV"].append(r["MELV"])
             slot["MERP"].append(r["MERP"])
             slot["runs"].append(run["name"])
+            eval_seeds.setdefault(r["method"], set()).add(int(r.get("seeds", 1)))
     if baseline_from is not None:
         by_method.setdefault(BASELINE, [baseline_from])
     records = []
@@ -89,7 +91,7 @@ def aggregate(runs: list[dict]) -> dict:
                     "MERP_mean_of_medians": float(np.mean([r["MERP"] for r in sel])),
                     "cells": len(sel), **_per_run_means(sel)}
     return {"methods": list(by_method), "runs": by_method, "records": records, "summary": summary,
-            "missing": missing}
+            "missing": missing, "eval_seeds": {m: sorted(s) for m, s in eval_seeds.items()}}
 
 
 def _per_run_means(records: list[dict]) -> dict:
@@ -105,12 +107,12 @@ def _per_run_means(records: list[dict]) -> dict:
 
 
 def summary_markdown(result: dict) -> str:
-    """The headline table: per method and split, the mean over cells of each cell's median,
-    and in brackets the lowest and highest single-run mean (seed spread); then MELV by the
-    stuck joint's type over all tasks."""
+    """The headline table: per method, its runs and evaluation seeds per cell, and per split
+    the mean over cells of each cell's median, in brackets the lowest and highest single-run
+    mean (seed spread); then MELV by the stuck joint's type over all tasks."""
     splits = [s for s in ("train", "test") if any(s in v for v in result["summary"].values())]
     head = " | ".join(f"{s} {m}" for s in splits for m in ("MELV", "MERP"))
-    lines = [f"| method | runs | {head} |", "|---|---|" + "---|" * (2 * len(splits))]
+    lines = [f"| method | runs | eval seeds | {head} |", "|---|---|---|" + "---|" * (2 * len(splits))]
     order = method_order(result["summary"])
     for method in order:
         by_split = result["summary"][method]
@@ -124,7 +126,10 @@ def summary_markdown(result: dict) -> str:
                 runs = list(v[f"{m}_per_run"].values())
                 spread = f" [{min(runs):.3f}, {max(runs):.3f}]" if len(runs) > 1 else ""
                 cells.append(f"{v[f'{m}_mean_of_medians']:.3f}{spread}")
-        lines.append(f"| {method} | {len(result['runs'][method])} | {' | '.join(cells)} |")
+        # Evaluation episodes per cell and run (Ref-Only is deterministic: 1); a method evaluated
+        # on fewer seeds than the others shows it here, never silently.
+        seeds = "/".join(map(str, result.get("eval_seeds", {}).get(method, []))) or "-"
+        lines.append(f"| {method} | {len(result['runs'][method])} | {seeds} | {' | '.join(cells)} |")
     lines += ["", "| method | hip-stuck MELV | knee-stuck MELV |", "|---|---|---|"]
     for method in order:
         by_type = [np.mean([r["MELV"] for r in result["records"] if r["method"] == method

@@ -160,7 +160,8 @@ def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
         assert (tmp_path / "cmp" / name).is_file(), name
     summary = (tmp_path / "cmp" / "summary.md").read_text()
     part = result["summary"]["Ref+PartSAC"]["test"]
-    assert "| Ref+PartSAC | 1 | " in summary and f"{part['MELV_mean_of_medians']:.3f}" in summary
+    assert "| Ref+PartSAC | 1 | 1 | " in summary and f"{part['MELV_mean_of_medians']:.3f}" in summary
+    assert result["eval_seeds"]["Ref+PartSAC"] == [1]  # smoke: one evaluation seed, and it says so
     assert list(part["MELV_per_run"]) == [Path(runs["part_sac"]["run_dir"]).name]
     assert set(result["methods"]) == {"Ref-Only", "Ref+PartSAC", "Foothold+MetaRL"}
     rec = next(r for r in result["records"] if r["method"] == "Ref+PartSAC" and r["task"] == "HL_knee")
