@@ -276,9 +276,10 @@ def main(cfg: Config) -> dict:
     def controller(true_legs):
         return DTController(policy, target_return=target, context=cfg.context)
 
-    results = evaluate(None, robot, splits=task_splits(cfg.experiment), env_config=spec.eval_env_config(),
-                       seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
-                       residual_bound=cfg.residual_bound, controller=controller)
+    with timer("evaluate"):
+        results = evaluate(None, robot, splits=task_splits(cfg.experiment), env_config=spec.eval_env_config(),
+                           seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
+                           residual_bound=cfg.residual_bound, controller=controller)
     results.update({"run": name, "updates": updates, "target_return": target, "frames": 0,
                     "dataset": {k: v for k, v in manifest.items() if k != "experts"},
                     "experts": {t: {k: v for k, v in e.items() if k != "returns"}
