@@ -33,6 +33,7 @@ def test_smoke_run_trains_experts_a_dataset_and_a_dt_tested_on_unseen_legs(dt_ru
     for expert in results["experts"].values():
         assert 0.0 <= expert["expert_MELV"] <= 1.0 and expert["episodes"] == 2
     assert results["target_return"] == pytest.approx(results["dataset"]["return_max"])
+    assert {"train", "evaluate"} <= set(results["wall_s"])
 
 
 def test_a_second_seed_reuses_the_experts_and_the_dataset(dt_runs):
