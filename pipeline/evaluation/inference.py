@@ -4,7 +4,8 @@ A step is what each method computes every 50 Hz step from the state it reads: th
 RAG and the actor (joint residual), the RAG's foot targets, the actor and IK
 (foothold), the actor alone (NoRef), the RAG alone (Ref-Only), the RAG and the DT over a
 full context (DT), the RAG, the adaptation to the last M transitions and one MPC plan
-(FADM, GrBAL, ReBAL). Methods are interleaved round by round so that load on the shared
+(FADM, GrBAL, ReBAL). A run whose checkpoint is absent is timed on untrained networks of
+its config's sizes (and says so). Methods are interleaved round by round so that load on the shared
 machine hits all alike; a method slower than about 10 ms a step gets fewer calls (at least
 10 a round) so that the table takes minutes, not hours.
 """
@@ -29,11 +30,11 @@ def _checkpoint(run: dict) -> str | None:
     return path if os.path.isfile(path) else None
 
 
-def _dt_step(checkpoint: str, rag_update, gait, bound: float):
+def _dt_step(checkpoint: str | None, config: dict, rag_update, gait, bound: float):
     """The DT's step: the RAG, then the transformer over a full context of K steps."""
-    from pipeline.learn.dt_controller import dt_from_checkpoint
+    from pipeline.learn.dt_controller import dt_from_checkpoint, dt_policy
 
-    policy, config, _ = dt_from_checkpoint(checkpoint)
+    policy = dt_from_checkpoint(checkpoint)[0] if checkpoint else dt_policy(config).eval()
     k = config["context"]
     window = (torch.zeros(1, k, 37), torch.zeros(1, k, 12), torch.zeros(1, k, 1))
 
@@ -45,12 +46,13 @@ def _dt_step(checkpoint: str, rag_update, gait, bound: float):
     return step, f"RAG + DT over a context of {k} steps"
 
 
-def _mpc_step(checkpoint: str, rag_update, gait, bound: float):
+def _mpc_step(checkpoint: str | None, config: dict, rag_update, gait, bound: float):
     """A model-based method's step: the RAG, adapting to a full history of M transitions,
     one plan over the run's candidates and horizon."""
-    from pipeline.learn.mbrl.runs import mpc_step_from_checkpoint
+    from pipeline.learn.mbrl.runs import learner_from_config, mpc_step, mpc_step_from_checkpoint
 
-    plan, config = mpc_step_from_checkpoint(checkpoint)
+    plan = (mpc_step_from_checkpoint(checkpoint)[0] if checkpoint
+            else mpc_step(learner_from_config(config).eval(), config))
 
     def step():
         rag_update()
@@ -61,8 +63,6 @@ def _mpc_step(checkpoint: str, rag_update, gait, bound: float):
 
 
 def _step_fn(run: dict):
-    from pipeline.learn.runspec import agent_from_checkpoint
-
     config = run["config"]
     robot = make_robot(config.get("robot", "a1"), config.get("urdf"))
     gait = ReferenceGait(robot)
@@ -72,21 +72,28 @@ def _step_fn(run: dict):
         counter[0] += 1
         gait.update(TROT[(counter[0] // 10) % 2])
 
-    ckpt = _checkpoint(run)
-    if ckpt is None:
-        if run["method"] != "Ref-Only":
-            return None, "not measured: the run has no checkpoints/last.pt"
-
+    if run["method"] == "Ref-Only":
         def ref_only():
             rag_update()
             return gait.command()
         return ref_only, "RAG"
+    # Without its checkpoint (not committed: 166 MB each) a run is timed on untrained networks
+    # of its config's sizes: a step's cost does not depend on the weights' values.
+    ckpt = _checkpoint(run)
+    step, what = _learned_step(ckpt, config, robot, rag_update, gait)
+    return step, what if ckpt else f"{what} (untrained, the run's sizes)"
+
+
+def _learned_step(ckpt: str | None, config: dict, robot, rag_update, gait):
+    from pipeline.learn.agent import Agent
+    from pipeline.learn.runspec import RunSpec, agent_from_checkpoint
+
     bound = float(config["residual_bound"])
     if config.get("recipe") == "decision_transformer":
-        return _dt_step(ckpt, rag_update, gait, bound)
+        return _dt_step(ckpt, config, rag_update, gait, bound)
     if config.get("learner") in ("fadm", "grbal", "rebal"):
-        return _mpc_step(ckpt, rag_update, gait, bound)
-    agent, _, _ = agent_from_checkpoint(ckpt)
+        return _mpc_step(ckpt, config, rag_update, gait, bound)
+    agent = agent_from_checkpoint(ckpt)[0] if ckpt else Agent(RunSpec(config).agent_config())
     actor = agent.deterministic_actor().eval()
     obs, z = torch.zeros(1, 37), torch.zeros(1, agent.config.latent_dim)
     residual = config.get("residual", "joint")

@@ -254,7 +254,7 @@ def test_every_numeric_field_of_every_recipe_has_a_range_rule():
         assert numeric_fields(config), recipe
 
 
-def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
+def test_table_v_times_a_run_without_checkpoint_on_untrained_networks_of_its_sizes(runs, tmp_path):
     import shutil
 
     from pipeline.evaluation.compare import compare
@@ -262,9 +262,9 @@ def test_table_v_skips_a_learned_run_without_checkpoint(runs, tmp_path):
     bare = tmp_path / "bare"
     shutil.copytree(runs["part_sac"]["run_dir"], bare, ignore=shutil.ignore_patterns("checkpoints"))
     result = compare([runs["ref_only"]["run_dir"], str(bare)], str(tmp_path / "cmp"), inference_calls=2)
-    assert result["inference"]["Ref+PartSAC"]["median_ms"] is None
+    assert result["inference"]["Ref+PartSAC"]["median_ms"] > 0
     assert result["inference"]["Ref-Only"]["median_ms"] > 0
-    assert "not measured" in (tmp_path / "cmp" / "inference.md").read_text()
+    assert "RAG + actor (untrained, the run's sizes)" in (tmp_path / "cmp" / "inference.md").read_text()
 
 
 def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
