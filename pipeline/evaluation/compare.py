@@ -242,7 +242,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dic
 
 def inference_markdown(table: dict) -> str:
     lines = ["| method | median (ms) | 25th-75th percentile (ms) | what one step runs |", "|---|---|---|---|"]
-    for method, r in table.items():
+    for method in method_order(table):  # registry order, as every table
+        r = table[method]
         if r["median_ms"] is None:
             lines.append(f"| {method} | - | - | {r['step']} |")
             continue
