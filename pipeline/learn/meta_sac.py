@@ -78,9 +78,13 @@ class _PaperSACLoss(SACLoss):
         action, log_p = compute_rsample_log_prob(dist)
         td.set(self.tensor_keys.action, action, inplace=False)
         td = self._vmap_qnetworkN0(td, self.target_qvalue_network_params)
-        min_q = td.get(self.tensor_keys.state_action_value).squeeze(-1).min(0)[0]
+        min_q = self._target_min(td.get(self.tensor_keys.state_action_value).squeeze(-1))
         target = (min_q - self._alpha * log_p).detach()
         return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
+
+    def _target_min(self, q: torch.Tensor) -> torch.Tensor:
+        """V's target Q from every Q net's value [num_q, B]: the twin minimum (eq. 5)."""
+        return q.min(0)[0]
 
 
 class _EnsembleSACLoss(_PaperSACLoss):
@@ -99,20 +103,9 @@ class _EnsembleSACLoss(_PaperSACLoss):
         td = self._vmap_qnetworkN0(tensordict, params)
         return td.get(self.tensor_keys.state_action_value).squeeze(-1)  # [num_q, B]
 
-    def value_loss(self, tensordict: TensorDictBase):
-        in_keys = list(dict.fromkeys([*self.value_network.in_keys, *self.actor_network.in_keys]))
-        td = tensordict.select(*in_keys, strict=False).detach()
-        with self.value_network_params.to_module(self.value_network, preserve_module_state=False):
-            self.value_network(td)
-        pred = td.get(self.tensor_keys.value).squeeze(-1)
-        with self.target_actor_network_params.to_module(self.actor_network, preserve_module_state=False):
-            dist = self.actor_network.get_dist(td)
-        action, log_p = compute_rsample_log_prob(dist)
-        td.set(self.tensor_keys.action, action, inplace=False)
-        q = self._q_values(td, self.target_qvalue_network_params)
+    def _target_min(self, q: torch.Tensor) -> torch.Tensor:
         subset = torch.randperm(q.shape[0], generator=self.subset_generator)[: self.sub_sample_len]
-        target = (q[subset].min(0)[0] - self._alpha * log_p).detach()
-        return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
+        return q[subset].min(0)[0]
 
     def actor_loss(self, tensordict: TensorDictBase):
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
