@@ -47,7 +47,7 @@ class MPCController:
         self._state = self._action = None
 
     def _history(self, n: int) -> dict:
-        steps = self.past[-self.history:]
+        steps = self.past  # observe() keeps only the last M
         if not steps:
             return {S: torch.zeros(n, 0, self.learner.model.state_dim),
                     A: torch.zeros(n, 0, self.learner.model.action_dim),

@@ -123,16 +123,19 @@ class GrBAL(Learner):
     def _params(self) -> dict:
         return dict(self.model.core.named_parameters())
 
+    def _inner_step(self, params: dict, s, a, s_next) -> dict:
+        """theta' = theta - inner_lr * grad L(theta; s, a, s') on one robot's transitions
+        (``torch.func.grad``: composes with vmap and with the autograd outside it)."""
+        grads = torch.func.grad(lambda p: self.model.loss(s, a, s_next, params=p))(params)
+        return {k: params[k] - self.inner_lr * grads[k] for k in params}
+
     def loss(self, window, past):
         s, a, s_next = window[S], window[A], window[S_NEXT]
         params = self._params()
 
         def adapted_loss(s_w, a_w, n_w):
-            # MAML, second order: the outer loss is differentiated through the inner step
-            # (torch.func.grad composes with the autograd outside the vmap).
-            inner = lambda p: self.model.loss(s_w[:past], a_w[:past], n_w[:past], params=p)  # noqa: E731
-            grads = torch.func.grad(inner)(params)
-            fast = {k: params[k] - self.inner_lr * grads[k] for k in params}
+            # MAML, second order: the outer loss is differentiated through the inner step.
+            fast = self._inner_step(params, s_w[:past], a_w[:past], n_w[:past])
             return self.model.loss(s_w[past:], a_w[past:], n_w[past:], params=fast)
 
         return torch.func.vmap(adapted_loss)(s, a, s_next).mean()
@@ -141,14 +144,10 @@ class GrBAL(Learner):
         # One inner step per robot on its own recent transitions, batched with torch.func:
         # grad of the inner loss for each robot's params, all robots in one vmapped call.
         params = {k: p.detach() for k, p in self._params().items()}
-
-        def step(s, a, n):
-            grads = torch.func.grad(lambda p: self.model.loss(s, a, n, params=p))(params)
-            return {k: params[k] - self.inner_lr * grads[k] for k in params}
-
         if history[S].shape[1] == 0:
             self.adapted = {k: p.expand(history[S].shape[0], *p.shape) for k, p in params.items()}
         else:
+            step = lambda s, a, n: self._inner_step(params, s, a, n)  # noqa: E731
             self.adapted = torch.func.vmap(step)(history[S], history[A], history[S_NEXT])
         return None
 
