@@ -106,6 +106,16 @@ def _per_run_means(records: list[dict]) -> dict:
     return out
 
 
+def metric_cell(split_summary: dict | None, metric: str) -> str:
+    """The mean over cells of each cell's median and, in brackets, the lowest and highest
+    single-run mean (seed spread); '-' for a split the method lacks."""
+    if split_summary is None:
+        return "-"
+    runs = list(split_summary[f"{metric}_per_run"].values())
+    spread = f" [{min(runs):.3f}, {max(runs):.3f}]" if len(runs) > 1 else ""
+    return f"{split_summary[f'{metric}_mean_of_medians']:.3f}{spread}"
+
+
 def summary_markdown(result: dict) -> str:
     """The headline table: per method, its runs and evaluation seeds per cell, and per split
     the mean over cells of each cell's median, in brackets the lowest and highest single-run
@@ -119,13 +129,7 @@ def summary_markdown(result: dict) -> str:
         cells = []
         for split in splits:
             v = by_split.get(split)
-            for m in ("MELV", "MERP"):
-                if v is None:
-                    cells.append("-")
-                    continue
-                runs = list(v[f"{m}_per_run"].values())
-                spread = f" [{min(runs):.3f}, {max(runs):.3f}]" if len(runs) > 1 else ""
-                cells.append(f"{v[f'{m}_mean_of_medians']:.3f}{spread}")
+            cells += [metric_cell(v, m) for m in ("MELV", "MERP")]
         # Evaluation episodes per cell and run (Ref-Only is deterministic: 1); a method evaluated
         # on fewer seeds than the others shows it here, never silently.
         seeds = "/".join(map(str, result.get("eval_seeds", {}).get(method, []))) or "-"
