@@ -4,7 +4,8 @@
 
 Writes ``results.json`` (one record per task, split, case and method with MELV and
 MERP over seeds, plus the recognizer's accuracy and confusion matrix), Fig. 3-style
-bar charts (``fig3_bars.png``) and the confusion matrix (``recognizer_confusion.png``).
+bar charts (``fig3_bars.png``) and the confusion matrix (``recognizer_confusion.png``, for a
+policy with a recognizer).
 Ref-Only is deterministic (the RAG reads clean contacts), so it runs once per case.
 """
 

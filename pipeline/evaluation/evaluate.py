@@ -1,7 +1,8 @@
 """Evaluation of a policy against Ref-Only on every train and test task at Fig. 3's two cases:
 MELV and MERP over evaluation seeds, the recognizer's accuracy and confusion matrix, the
 table printed and the files written (``results.json``, ``fig3_bars.png``,
-``recognizer_confusion.png``). Ref-Only is deterministic, so it runs once per case."""
+``recognizer_confusion.png`` where the method has a recognizer). Ref-Only is deterministic,
+so it runs once per case."""
 
 from __future__ import annotations
 
@@ -127,4 +128,5 @@ def write_results(results: dict, out_dir: str, title: str) -> None:
         json.dump(results, f, indent=2)
     os.replace(tmp, os.path.join(out_dir, "results.json"))
     plot_fig3(results, os.path.join(out_dir, "fig3_bars.png"), title)
-    plot_confusion(results["recognizer"], os.path.join(out_dir, "recognizer_confusion.png"))
+    if results["recognizer"]["accuracy"] is not None:  # a method without a recognizer: no empty matrix
+        plot_confusion(results["recognizer"], os.path.join(out_dir, "recognizer_confusion.png"))

@@ -81,6 +81,7 @@ def test_variants_differ_in_what_they_claim(runs):
     assert (meta_redq["num_critics"], meta_redq["critic_subset"]) == (10, 2)
     no_ctx = json.loads((Path(runs["part_sac"]["run_dir"]) / "results.json").read_text())
     assert no_ctx["recognizer"]["accuracy"] is None  # no selection module: nothing predicted
+    assert not (Path(runs["part_sac"]["run_dir"]) / "recognizer_confusion.png").exists()  # nor drawn
 
 
 class _Built(Exception):
