@@ -47,6 +47,11 @@ BY_LABEL = {m.label: m for m in METHODS}
 RECIPES = tuple(BY_RECIPE)
 
 
+LEGEND_COLUMNS = 6
+"""Methods per legend row under a figure: with all eleven methods on one row the legend ran
+off the figure's edges."""
+
+
 def method_order(labels) -> list[str]:
     """Labels in registry order; labels not in the registry follow, by name."""
     order = [m.label for m in METHODS]

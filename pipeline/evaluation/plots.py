@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pipeline.evaluation.methods import method_color  # noqa: E402
+from pipeline.evaluation.methods import LEGEND_COLUMNS, method_color  # noqa: E402
 from pipeline.world.robots import LEGS  # noqa: E402
 
 
@@ -106,7 +106,8 @@ def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = 
             ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)"
                           if len(results["splits"]) > 1 else "stuck joint (every task trained on)")
     # One legend below the panels: inside, it hid the bars of some tasks.
-    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center",
+               ncol=min(len(methods), LEGEND_COLUMNS),
                fontsize=9)
     fig.suptitle(title)
     fig.savefig(path, dpi=110)

@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from pipeline.evaluation.methods import method_color, method_order  # noqa: E402
+from pipeline.evaluation.methods import LEGEND_COLUMNS, method_color, method_order  # noqa: E402
 
 FILE = "fig6_boxes.png"
 
@@ -44,7 +44,8 @@ def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
         ax.set_ylabel(f"{metric} (0..1)")
         ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)")
         ax.set_title(f"{metric} per stuck joint over training seeds and both cases")
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+               ncol=min(len(methods), LEGEND_COLUMNS),
                fontsize=9)  # below the panels: inside, it hid boxes
     fig.savefig(path, dpi=110)
     plt.close(fig)
