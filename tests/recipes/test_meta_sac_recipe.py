@@ -76,7 +76,8 @@ def test_resume_continues_the_time_totals(tmp_path):
     save_checkpoint(path, {k: v for k, v in state.items() if k != "format"})
     resumed = _run(tmp_path, "resumed", "--resume", path)
     wall = resumed["results"]["wall_s"]
-    assert 1000.0 < wall["collect"] < 1100.0 and 2000.0 < wall["update"] < 2100.0
+    # >=: a resumed smoke run can add less than the 0.1 s the totals are rounded to; a reset reads ~0
+    assert 1000.0 <= wall["collect"] < 1100.0 and 2000.0 <= wall["update"] < 2100.0
 
 
 def test_evaluate_and_rollout_from_the_checkpoint(smoke_run, tmp_path):
