@@ -66,6 +66,9 @@ class REDQAgentLoss(nn.Module):
                              min_alpha=1e-6, max_alpha=10.0, fixed_alpha=fixed_alpha,
                              target_entropy=action_dim * (math.log(action_bound) - 1.0))
         self.redq.make_value_estimator(gamma=gamma)
+        # TorchRL registers the target-entropy buffer on first use, so a trained loss's state dict
+        # has a key a fresh one lacks and a resumed run failed to load it: register it now.
+        _ = self.redq.target_entropy
 
     def target_updater(self, tau: float) -> SoftUpdate:
         return SoftUpdate(self.redq, tau=tau)

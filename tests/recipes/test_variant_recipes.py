@@ -140,6 +140,8 @@ def test_redq_trains_the_shared_actor():
     (out["loss_qvalue"] + out["loss_actor"] + out["loss_alpha"]).backward()
     optim.step()
     assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters()))
+    fresh = REDQAgentLoss(actor=agent.actor, qvalue=agent.qvalue, latent_dim=5)
+    fresh.load_state_dict(loss.state_dict())  # a resumed run: the trained loss's keys, strictly
 
 
 def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
