@@ -79,9 +79,10 @@ class Config:
     """meta_sac (eqs. 2-7 on TorchRL's SACLoss), meta_redq (the same with REDQ's critic
     ensemble, ``num_critics`` and ``critic_subset``) or redq (TorchRL's REDQLoss; no context)."""
     num_critics: int = 2
-    """Q nets (meta_redq: REDQ's ensemble, 10 in its paper; meta_sac always uses the twin 2)."""
+    """Q nets of the meta_redq and redq losses (REDQ's ensemble: 10 in its paper and in redq.py and
+    meta_redq.py); meta_sac always uses the twin 2 and ignores it."""
     critic_subset: int = 2
-    """meta_redq: how many of the Q nets, drawn afresh each step, give V's target minimum."""
+    """meta_redq and redq: how many of the Q nets, drawn afresh each step, give the target minimum."""
     robot: str = "a1"
     """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
     urdf: str | None = None

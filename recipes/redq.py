@@ -26,6 +26,8 @@ class Config(MetaSACConfig):
     task_sampling: str = "random"
     train_tasks: str = "all"
     loss: str = "redq"  # the one swap against full_sac.py
+    num_critics: int = 10  # REDQ's ensemble (its paper's setting)
+    critic_subset: int = 2  # REDQ's in-target minimisation set
 
 
 if __name__ == "__main__":

@@ -27,7 +27,8 @@ def _meta_sac(cfg, agent) -> torch.nn.Module:
 
 
 def _redq(cfg, agent) -> torch.nn.Module:
-    return REDQAgentLoss(latent_dim=cfg.latent_dim, **_common(cfg, agent))
+    return REDQAgentLoss(latent_dim=cfg.latent_dim, num_qvalue_nets=cfg.num_critics,
+                         sub_sample_len=cfg.critic_subset, **_common(cfg, agent))
 
 
 def _meta_redq(cfg, agent) -> torch.nn.Module:

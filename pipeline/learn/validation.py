@@ -120,7 +120,7 @@ def validate_config(cfg) -> None:
         training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
-    if getattr(cfg, "loss", None) == "meta_redq" and cfg.critic_subset > cfg.num_critics:
+    if getattr(cfg, "loss", None) in ("meta_redq", "redq") and cfg.critic_subset > cfg.num_critics:
         raise ConfigError(f"critic-subset {cfg.critic_subset} is more than num-critics {cfg.num_critics}; "
                           "valid: critic-subset <= num-critics")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"

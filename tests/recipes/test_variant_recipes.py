@@ -144,6 +144,26 @@ def test_redq_trains_the_shared_actor():
     fresh.load_state_dict(loss.state_dict())  # a resumed run: the trained loss's keys, strictly
 
 
+@pytest.mark.parametrize("recipe", ["redq", "redq_train_tasks", "redq_noref"])
+def test_redq_recipes_build_the_ensemble_their_config_records(recipe):
+    """config.json is what ran: the REDQ loss takes its 10 critics and 2-subset from the config."""
+    import importlib
+
+    from pipeline.learn.agent import Agent, AgentConfig
+    from pipeline.learn.losses import make_loss
+    from pipeline.learn.validation import ConfigError, validate_config
+
+    cfg = importlib.import_module(f"recipes.{recipe}").Config()
+    assert (cfg.num_critics, cfg.critic_subset) == (10, 2)
+    agent = Agent(AgentConfig(actor_hidden=(16,), critic_hidden=(16,), encoder_hidden=(8,),
+                              recognizer_hidden=(8,)))
+    redq = make_loss(cfg, agent).redq
+    assert (redq.num_qvalue_nets, redq.sub_sample_len) == (10, 2)
+    cfg.critic_subset = 11
+    with pytest.raises(ConfigError, match="critic-subset 11 is more than num-critics 10"):
+        validate_config(cfg)
+
+
 def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
     from pipeline.evaluation.compare import compare
     from pipeline.evaluation.figures import FIGURES
