@@ -25,7 +25,7 @@ class Config(MetaSACConfig):
     use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
     task_sampling: str = "random"
     train_tasks: str = "all"
-    loss: str = "redq"  # the one swap against full_sac.py
+    loss: str = "redq"  # the swap against full_sac.py, with its ensemble size below
     num_critics: int = 10  # REDQ's ensemble (its paper's setting)
     critic_subset: int = 2  # REDQ's in-target minimisation set
 
