@@ -1,10 +1,11 @@
 """Put comparisons side by side: per method, each comparison's MELV and MERP with the seed range.
 
     python -m pipeline.side_by_side A1=results/comparison-quick Lite3=results/comparison-quick-lite3 \
-        [--split test|train] [--out FILE.md]
+        [--split test|train] [--common] [--out FILE.md]
 
 Each LABEL=DIR names a folder written by ``python -m pipeline.compare`` (its ``comparison.json``).
-Prints the markdown table; ``--out`` also writes it.
+Prints the markdown table; ``--out`` also writes it. ``--common`` keeps only the methods that
+every comparison has.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m pipeline.side_by_side", description=__doc__.split("\n\n")[0])
     parser.add_argument("comparisons", nargs="+", metavar="LABEL=DIR")
     parser.add_argument("--split", default="test", choices=["test", "train"])
+    parser.add_argument("--common", action="store_true",
+                        help="only the methods every comparison has (no rows of '-')")
     parser.add_argument("--out", default=None, help="also write the table to this file")
     args = parser.parse_args(argv)
     try:
@@ -39,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
         comparisons = {label: load_comparison(folder) for label, folder in folders.items()}
     except BAD_INPUT as err:
         return fail(err)
-    table = side_by_side_markdown(comparisons, args.split)
+    table = side_by_side_markdown(comparisons, args.split, common=args.common)
     if args.out:
         tmp = f"{args.out}.tmp"
         with open(tmp, "w") as f:

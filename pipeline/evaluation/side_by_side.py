@@ -19,11 +19,13 @@ def load_comparison(folder: str) -> dict:
         return json.load(f)
 
 
-def side_by_side_markdown(comparisons: dict[str, dict], split: str = "test") -> str:
+def side_by_side_markdown(comparisons: dict[str, dict], split: str = "test", *, common: bool = False) -> str:
     """``comparisons``: label (e.g. the robot) -> a loaded ``comparison.json``. Each cell is
-    ``metric_cell`` of ``summary.md``; '-' where that comparison lacks the method."""
+    ``metric_cell`` of ``summary.md``; '-' where that comparison lacks the method. ``common``
+    keeps only the methods every comparison has (the README's table: no A1-only rows)."""
     labels = list(comparisons)
-    methods = method_order({m for c in comparisons.values() for m in c["summary"]})
+    present = [set(c["summary"]) for c in comparisons.values()]
+    methods = method_order(set.intersection(*present) if common else set.union(*present))
     head = " | ".join(f"{label} {split} {m}" for m in ("MELV", "MERP") for label in labels)
     lines = [f"| method | runs ({' / '.join(labels)}) | {head} |", "|---|---|" + "---|" * (2 * len(labels))]
     for method in methods:

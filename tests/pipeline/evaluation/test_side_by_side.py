@@ -36,6 +36,15 @@ def test_each_method_gets_each_robots_cells_in_registry_order(tmp_path, capsys):
     assert capsys.readouterr().out == out.read_text()
 
 
+def test_common_drops_the_methods_one_comparison_lacks(tmp_path, capsys):
+    a1 = _comparison(tmp_path / "a1", {"REDQ": [0.8], "Ref-Only": [0.25], "DT": [0.6]})
+    lite3 = _comparison(tmp_path / "lite3", {"REDQ": [0.5], "Ref-Only": [0.4]})
+    assert side_by_side.main([f"A1={a1}", f"Lite3={lite3}", "--common"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert [row.split(" | ")[0] for row in rows] == ["| Ref-Only", "| REDQ"]
+    assert all(" - " not in row for row in rows)
+
+
 @pytest.mark.parametrize("args, expected", [
     (["results/comparison-quick"], "is not LABEL=DIR"),
     (["A1=/nonexistent"], "/nonexistent has no comparison.json"),
