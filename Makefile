@@ -16,7 +16,8 @@ $(STAMP): pyproject.toml Makefile
 
 test: $(STAMP)
 	$(PY) -m ruff check pipeline modules transforms recipes tests
-	$(PY) -m pytest -q
+	# One worker per core, at most 8 (each holds torch and pybullet, ~2.5 GB); a file stays in one worker.
+	$(PY) -m pytest -q -n auto --maxprocesses 8 --dist loadfile
 
 train: $(STAMP)
 	$(PY) recipes/meta_sac.py --preset quick
