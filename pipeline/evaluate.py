@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     results = evaluate(agent, robot, splits=cfg.splits(), env_config=cfg.eval_env_config(),
                        seeds=tuple(args.seeds), **cfg.method_kwargs())
     write_results(results, out, f"{robot.name}: {os.path.basename(out)}")
-    print(format_table(results))
+    print(format_table(results, out))
     return 0
 
 

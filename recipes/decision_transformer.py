@@ -287,7 +287,7 @@ def main(cfg: Config) -> dict:
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")
     log.close()
-    print(format_table(results))
+    print(format_table(results, run_dir))
     return {"run_dir": run_dir, "updates": updates, "first_loss": first_loss, "results": results,
             "dataset": manifest["path"]}
 

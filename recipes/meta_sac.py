@@ -295,8 +295,10 @@ def main(cfg: Config) -> dict:
         log.log(stats, frames)
         done, rounds = rounds, frames // frames_per_round
         bar.update(rounds - done)
-        bar.set_postfix(level=source.curriculum.level, reward=f"{stats['train/reward_per_step']:.2f}",
-                        q=f"{stats.get('train/loss_qvalue', float('nan')):.3f}")
+        shown = {"level": source.curriculum.level, "reward": f"{stats['train/reward_per_step']:.2f}"}
+        if "train/loss_qvalue" in stats:  # nothing until the first gradient step gives a value
+            shown["q_loss"] = f"{stats['train/loss_qvalue']:.3f}"
+        bar.set_postfix(shown)
         timer.add("train", time.perf_counter() - started)  # the loop's wall time
         if rounds // cfg.checkpoint_every > done // cfg.checkpoint_every or rounds >= total_rounds:
             checkpoint(last_path)
@@ -315,7 +317,7 @@ def main(cfg: Config) -> dict:
     write_results(results, run_dir, f"{robot.name}: {name}")
     log.log(eval_metrics(results), frames)
     log.close()
-    print(format_table(results))
+    print(format_table(results, run_dir))
     return {"run_dir": run_dir, "frames": frames, "rounds": rounds, "updates": updates,
             "first_losses": first_losses, "results": results}
 

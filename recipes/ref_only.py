@@ -62,7 +62,7 @@ def main(cfg: Config) -> dict:
     results.update({"run": name, "frames": 0, "updates": 0,
                     "wall_s": {"evaluate": round(time.perf_counter() - start, 1)}})
     write_results(results, run_dir, f"{robot.name}: {name}")
-    print(format_table(results))
+    print(format_table(results, run_dir))
     return {"run_dir": run_dir, "results": results}
 
 

@@ -41,12 +41,14 @@ class RefOnly:
 
 def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, ref_leg: str = "FL",
                  seed: int = 0, controller=None, residual: str = "joint",
-                 residual_bound: float = DEFAULT_RESIDUAL_BOUND) -> list[tuple[dict[str, np.ndarray], dict]]:
+                 residual_bound: float = DEFAULT_RESIDUAL_BOUND,
+                 progress=None) -> list[tuple[dict[str, np.ndarray], dict]]:
     """One episode per fault, all robots stepped together in one batched env.
 
     ``controller`` has ``reset(env)``, ``act(td)``, ``observe(td, env)`` and
     ``summary()`` (a list with one dict per robot); without one, Ref-Only. A robot's
-    episode ends at its first ``done``; the others go on.
+    episode ends at its first ``done``; the others go on. ``progress`` (a tqdm bar) advances
+    by one per control step and by the steps left when every episode ended early.
     """
     # Why not ``env.rollout(..., break_when_any_done=False, break_when_all_done=True,
     # callback=...)``: it resets a robot whose episode ended while the others go on, and
@@ -62,11 +64,13 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     controller.reset(env)
     td, steps_td = env.reset(), []
     ended = torch.zeros(n, dtype=torch.bool)
-    for _ in range(config.max_steps):
+    for step in range(config.max_steps):
         td = env.step(controller.act(td))
         controller.observe(td, env)
         steps_td.append(td)
         ended |= td[keys.NEXT, keys.DONE].reshape(n)
+        if progress is not None:
+            progress.update(1 if not ended.all() else config.max_steps - step)
         if ended.all():
             break
         td = step_mdp(td)

@@ -10,6 +10,7 @@ import json
 import os
 
 import numpy as np
+from tqdm import tqdm
 
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.evaluation.plots import plot_confusion, plot_fig3
@@ -40,7 +41,10 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     faults = [case_fault(task_joints(task), case) for _, task, case in jobs]
     true_legs = [task_leg(task) for _, task, _ in jobs]
     runs: dict[tuple, dict[str, list]] = {}
-    ref = run_episodes(robot, faults, env_config, seed=0)
+    # One batched episode set per seed (and one of Ref-Only): the bar counts their control steps.
+    bar = tqdm(total=(1 + len(seeds)) * env_config.max_steps, unit="step", dynamic_ncols=True,
+               desc=f"evaluate {len(jobs)} cells x {1 + len(seeds)} episode sets")
+    ref = run_episodes(robot, faults, env_config, seed=0, progress=bar)
     for job, (_, m) in zip(jobs, ref):
         runs[(*job, BASELINE)] = {"MELV": [m["MELV"]], "MERP": [m["MERP"]], "fell": [m["fell"]]}
     confusion = np.zeros((len(LEGS), len(LEGS)), dtype=int)
@@ -49,7 +53,7 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
         policy = (controller(true_legs) if controller is not None else
                   Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs, use_context=use_context))
         out = run_episodes(robot, faults, env_config, seed=seed, controller=policy, residual=residual,
-                           residual_bound=residual_bound)
+                           residual_bound=residual_bound, progress=bar)
         for job, (_, m) in zip(jobs, out):
             rec = runs.setdefault((*job, method), {"MELV": [], "MERP": [], "fell": []})
             rec["MELV"].append(m["MELV"])
@@ -60,6 +64,7 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
             if pred is not None:
                 confusion[LEGS.index(true), LEGS.index(pred)] += 1
                 per_split_hits[job[0]].append(pred == true)
+    bar.close()
     records = []
     for (split, joint, case, method), rec in runs.items():
         records.append({
@@ -102,22 +107,46 @@ def eval_metrics(results: dict) -> dict[str, float]:
     return out
 
 
-def format_table(results: dict) -> str:
-    lines = [f"{'split':6} {'task':8} {'case':4} {'method':16} {'MELV':>13} {'MERP':>13}"]
-    for r in sorted(results["records"], key=lambda r: (r["split"] != "train", r["task"], r["case"],
-                                                       r["method"])):
-        lines.append(f"{r['split']:6} {r['task']:8} {r['case']:4} {r['method']:16} "
-                     f"{r['MELV']:6.3f}+-{r['MELV_std']:.3f} {r['MERP']:6.3f}+-{r['MERP_std']:.3f}")
+MAX_CELL_ROWS = 12
+"""Tasks up to which the console table shows every cell; above it (Figs. 11-12's pair tasks) only
+the split means, with a pointer to ``results.json``."""
+
+
+def format_table(results: dict, run_dir: str | None = None) -> str:
+    """The console's short table: MELV per task and case for each method (one row per task), the
+    split means of MELV and MERP, the gain over Ref-Only, the recognizer, and where the run is."""
+    methods = list(dict.fromkeys([BASELINE, results.get("method", BASELINE)]))
+    cases = list(dict.fromkeys(r["case"] for r in results["records"]))
+    cell = {(r["split"], r["task"], r["case"], r["method"]): r["MELV"] for r in results["records"]}
+    tasks = list(dict.fromkeys((r["split"], r["task"]) for r in results["records"]))
+    seeds = max((r["seeds"] for r in results["records"] if r["method"] != BASELINE), default=1)
+    lines = []
+    if len(tasks) <= MAX_CELL_ROWS:
+        width = 6 * len(cases) + 1
+        lines.append(f"MELV by task, cases {' / '.join(cases)} (mean over {seeds} evaluation seed(s))")
+        lines.append(f"{'split':6} {'task':9}" + "".join(f"{m:>{max(width, len(m) + 2)}}" for m in methods))
+        for split, task in tasks:
+            row = f"{split:6} {task:9}"
+            for m in methods:
+                values = " ".join(f"{cell[(split, task, c, m)]:5.3f}" if (split, task, c, m) in cell
+                                  else "  -  " for c in cases)
+                row += f"{values:>{max(width, len(m) + 2)}}"
+            lines.append(row)
+    lines.append(f"{'mean':6} {'split/method':24} {'MELV':>6} {'MERP':>6}")
     for key, v in results["summary"].items():
-        lines.append(f"mean {key:22} MELV {v['MELV']:.3f} MERP {v['MERP']:.3f}")
+        lines.append(f"{'':6} {key:24} {v['MELV']:6.3f} {v['MERP']:6.3f}")
     if "test" in results["splits"] and results.get("method") != BASELINE:
         gain = relative_gain(results)
         lines.append(f"test: {results.get('method', 'Ref+MetaRL')} vs Ref-Only MELV "
                      f"{100 * gain['MELV_relative']:+.1f}% "
                      f"(target >= +20%), MERP {gain['MERP_difference']:+.3f} (target >= 0)")
     acc = results["recognizer"]["accuracy"]
-    lines.append(f"recognizer accuracy {acc if acc is None else round(acc, 3)} "
-                 f"by split {results['recognizer']['accuracy_by_split']}")
+    if acc is not None:
+        by_split = ", ".join(f"{k} {v:.2f}" for k, v in results["recognizer"]["accuracy_by_split"].items()
+                             if v is not None)
+        lines.append(f"recognizer: injured leg named in {acc:.0%} of adaptations ({by_split})")
+    if run_dir is not None:
+        lines.append(f"run folder: {run_dir} (every cell with its spread: results.json)")
     return "\n".join(lines)
 
 

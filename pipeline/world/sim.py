@@ -9,14 +9,15 @@ weak one a cut torque limit.
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
-import sys
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
+
+from pipeline.world.quiet import quiet_fd
+
+with quiet_fd(2):  # the build-time line pybullet's C module prints on import
+    import pybullet
 import pybullet_data
 from pybullet_utils import bullet_client
 
@@ -62,21 +63,6 @@ def interpolate(previous: np.ndarray, target: np.ndarray, substeps: int) -> np.n
     return previous[None, :] + frac * (np.asarray(target) - previous)[None, :]
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """PyBullet's C code prints a line (``argv[0]=``) on every connect; keep it off the console."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(devnull)
-        os.close(saved)
-
-
 class QuadrupedSim:
     """A robot on the ground; ``reset`` then ``step(q_cmd)`` returns numpy arrays by key."""
 
@@ -96,7 +82,7 @@ class QuadrupedSim:
     def _build(self) -> None:
         """A fresh PyBullet world with the ground and the robot."""
         config = self.config
-        with _quiet_stdout():
+        with quiet_fd(1):  # the argv[0]= line of every connect
             self.p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         cid = self.p._client
         self._get_joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
