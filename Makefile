@@ -1,10 +1,11 @@
-# make test: create .venv, install the project with its test and ray extras, run ruff and pytest.
+# make test: create .venv, install the project with its test and ray extras, run ruff and the fast tier.
+# make test-slow: the slow tier (marker slow: every recipe end to end, scenario figures, Ray, kill tests).
 # make train: meta-SAC at the quick preset (recipes/meta_sac.py), results in runs/<run>/.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test train lint bench clean
+.PHONY: test test-slow train lint bench clean
 
 $(STAMP): pyproject.toml Makefile
 	python3 -m venv $(VENV)
@@ -17,7 +18,10 @@ $(STAMP): pyproject.toml Makefile
 test: $(STAMP)
 	$(PY) -m ruff check pipeline modules transforms recipes tests
 	# One worker per core, at most 8 (each holds torch and pybullet, ~2.5 GB); a file stays in one worker.
-	$(PY) -m pytest -q -n auto --maxprocesses 8 --dist loadfile
+	$(PY) -m pytest -q -n auto --maxprocesses 8 --dist loadfile -m "not slow"
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -n auto --maxprocesses 8 --dist loadfile -m slow
 
 train: $(STAMP)
 	$(PY) recipes/meta_sac.py --preset quick

@@ -54,10 +54,10 @@ def test_missing_lite3_urdf_names_the_flag_and_variable(tmp_path, capsys, monkey
 
 
 @pytest.mark.parametrize("extra,problem", [
-    (["--stuck", "XX_knee=1.0"], "unknown joint"),
     (["--policy", "magic"], "unknown policy 'magic'; valid choices: ref-only"),
 ])
 def test_bad_input_by_subprocess_has_no_traceback(extra, problem, tmp_path):
+    """The one subprocess of this entry point: the real exit code and stderr (the rest run in-process)."""
     out = tmp_path / "never"
     argv = [sys.executable, "-m", "pipeline.rollout", "--policy", "ref-only", *extra, "--out", str(out)]
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=120)

@@ -1,4 +1,5 @@
-"""``python -m pipeline.figures``: each scenario figure from tiny runs trained in the test."""
+"""``python -m pipeline.figures``: Fig. 10 from an untrained checkpoint and the drawing helpers (fast
+tier); each scenario figure from tiny runs trained in the test (slow tier)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 from pipeline import figures
 from pipeline.evaluation.scenarios import fig11_k_joints
 from pipeline.evaluation.scenarios.runs import STUCK, train_missing
+from tests.conftest import assert_png_drawn, untrained_run
 
 # Every figure but Fig. 11 through the command line (Fig. 11's six models: two of them below).
 CLI_FIGURES = ["fig5", "fig8", "fig9", "fig10", "fig12"]
@@ -30,21 +32,23 @@ def read(root, name):
     return json.loads((root / "out" / name).read_text())
 
 
+@pytest.mark.slow
 def test_fig5_draws_both_methods_with_their_clearance(smoke_figures):
     out = smoke_figures / "out"
-    assert (out / "fig5_foot_trajectories.png").stat().st_size > 10_000
+    assert_png_drawn(out / "fig5_foot_trajectories.png")
     summary = read(smoke_figures, "fig5.json")
     assert set(summary["methods"]) == {"NoRef+MetaRL", "Ref+MetaRL"}
     for method in summary["methods"].values():
         clearance = method["foot_clearance"]
-        assert clearance["swings"] >= 0 and clearance["mean"] >= 0.0
+        assert clearance["swings"] > 0 and clearance["mean"] > 0.0  # the feet lift: a gait, not a stand
         assert 0.0 <= method["MELV"] <= 1.0
 
 
+@pytest.mark.slow
 def test_fig8_has_paths_for_the_fl_joints_and_bars_for_all_12(smoke_figures):
     out = smoke_figures / "out"
     for png in ("fig8_com_trajectories.png", "fig8_bars.png"):
-        assert (out / png).stat().st_size > 10_000
+        assert_png_drawn(out / png)
     summary = read(smoke_figures, "fig8.json")
     assert set(summary["trajectories"]) == {"one", "two"}
     for rows in summary["trajectories"].values():
@@ -54,13 +58,15 @@ def test_fig8_has_paths_for_the_fl_joints_and_bars_for_all_12(smoke_figures):
     assert all(summary["means_over_12_joints"][c]["Ref-Only"]["tasks"] == 12 for c in ("one", "two"))
 
 
+@pytest.mark.slow
 def test_fig9_runs_on_rough_ground(smoke_figures):
     summary = read(smoke_figures, "fig9.json")
     assert summary["terrain"] == "rough"
     assert set(summary["trajectories"]["one"]) == {"FL_hip", "FL_knee", "HL_hip", "HL_knee"}
-    assert (smoke_figures / "out" / "fig9_com_trajectories.png").stat().st_size > 10_000
+    assert_png_drawn(smoke_figures / "out" / "fig9_com_trajectories.png")
 
 
+@pytest.mark.slow
 def test_fig10_reads_a_context_per_joint_and_seed(smoke_figures):
     summary = read(smoke_figures, "fig10.json")
     confusion = np.array(summary["confusion"])
@@ -69,9 +75,10 @@ def test_fig10_reads_a_context_per_joint_and_seed(smoke_figures):
     assert confusion.sum() == summary["contexts"] == 12 * per_joint
     assert (confusion.sum(axis=1) == 3 * per_joint).all()  # three joints per leg
     assert summary["misclassified"] == summary["contexts"] - np.trace(confusion)
-    assert (smoke_figures / "out" / "fig10_latent.png").stat().st_size > 10_000
+    assert_png_drawn(smoke_figures / "out" / "fig10_latent.png")
 
 
+@pytest.mark.slow
 def test_fig12_fills_both_triangles_of_all_66_pairs(smoke_figures):
     summary = read(smoke_figures, "fig12.json")
     tasks = {r["task"] for r in summary["records"]}
@@ -81,6 +88,7 @@ def test_fig12_fills_both_triangles_of_all_66_pairs(smoke_figures):
     assert len(summary["records"]) == 2 * 66  # Ref-Only and the model, case one only
 
 
+@pytest.mark.slow
 def test_fig11_plots_metrics_against_k(smoke_figures):
     # Fig. 12's k = 2 smoke run, and the k = 6 one trained here (each k is one more such run).
     runs_dir = str(smoke_figures / "runs")
@@ -91,25 +99,48 @@ def test_fig11_plots_metrics_against_k(smoke_figures):
     for k in (2, 6):
         splits = summary["rows"][str(k)]["splits"]
         assert all(len(t.split("+")) == k for split in splits.values() for t in split)
-    assert (smoke_figures / "fig11" / "fig11_k_joints.png").stat().st_size > 10_000
+    assert_png_drawn(smoke_figures / "fig11" / "fig11_k_joints.png")
 
 
+@pytest.mark.slow
 def test_a_second_call_reuses_the_trained_runs(smoke_figures, capsys):
     code = figures.main(["fig5", "--preset", "smoke", "--runs-dir", str(smoke_figures / "runs"),
                          "--out", str(smoke_figures / "again")])
     assert code == 0 and "comparison runs" not in capsys.readouterr().err
 
 
+def test_fig10_from_an_untrained_checkpoint_reads_every_context(tmp_path, monkeypatch):
+    """The figure's whole path (contexts, z, recognizer, t-SNE, k-NN, picture) on 5 contexts a joint."""
+    from pipeline.evaluation.scenarios import fig10_latent
+
+    monkeypatch.setattr(fig10_latent, "SMOKE_PER_JOINT", 5)
+    run = untrained_run(tmp_path / "diagonal", "meta_sac", "--experiment", "diagonal")
+    summary = fig10_latent.draw({"meta_sac": str(run)}, str(tmp_path / "out"))
+    confusion = np.array(summary["confusion"])
+    assert summary["per_joint"] == 5 and confusion.sum() == summary["contexts"] == 60
+    assert (confusion.sum(axis=1) == 15).all()  # three joints per leg, five contexts each
+    assert summary["misclassified"] == 60 - np.trace(confusion)
+    assert json.loads((tmp_path / "out" / "fig10.json").read_text())["contexts"] == 60
+    assert_png_drawn(tmp_path / "out" / "fig10_latent.png")
+
+
 @pytest.mark.parametrize("args, expected", [
-    (["fig7", "--out", "x"], "invalid choice: 'fig7'"),
     (["fig5", "--preset", "smoke", "--out", "x"], "fig5 needs the finished run(s)"),
     (["fig11", "--preset", "smoke", "--out", "x"], "fig11 needs the finished run(s)"),
 ])
-def test_bad_figure_or_missing_run_is_one_line_and_exit_2(tmp_path, args, expected):
-    cmd = [sys.executable, "-m", "pipeline.figures", *args, "--runs-dir", str(tmp_path / "none")]
+def test_a_missing_run_is_one_line_and_exit_2(tmp_path, args, expected, capsys):
+    code = figures.main([*args, "--runs-dir", str(tmp_path / "none")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and expected in err, err
+
+
+def test_a_bad_figure_by_subprocess_is_one_line_and_exit_2(tmp_path):
+    """The one subprocess of this entry point: argparse's real exit and stderr."""
+    cmd = [sys.executable, "-m", "pipeline.figures", "fig7", "--out", "x",
+           "--runs-dir", str(tmp_path / "none")]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    lines = [ln for ln in done.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
-    assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
+    lines = [ln for ln in done.stderr.splitlines() if ln.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and "invalid choice: 'fig7'" in lines[0], done.stderr
 
 
 def test_fig12_grid_puts_ref_only_below_the_diagonal_and_the_model_above():

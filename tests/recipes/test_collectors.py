@@ -1,4 +1,5 @@
-"""The recipe with worker collectors: end to end, resumed, on Ray, and what happens when a process dies."""
+"""The recipe with worker collectors: bad settings (fast tier); end to end, resumed, on Ray, and what
+happens when a process dies (slow tier). Workers against sync rounds: tests/pipeline/learn/test_workers.py."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from tests.recipes.test_meta_sac_recipe import _run
+from tests.conftest import run_cli
+from tests.recipes.test_meta_sac_recipe import _recipe, _run
 
 ROOT = Path(__file__).resolve().parents[2]
 RECIPE = ROOT / "recipes" / "meta_sac.py"
@@ -26,15 +28,16 @@ RECIPE = ROOT / "recipes" / "meta_sac.py"
     (["--collector", "multiprocess", "--prior-reference", "FL"],
      "--collector sync with --prior-reference FL"),
 ])
-def test_bad_collector_settings_get_one_error_line(tmp_path, args, expected):
-    cmd = [sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path), *args]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2
-    lines = [ln for ln in done.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
-    assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], done.stderr
+def test_bad_collector_settings_get_one_error_line(tmp_path, args, expected, monkeypatch, capsys):
+    code, _, err = run_cli(_recipe().cli, ["--preset", "smoke", "--runs-dir", str(tmp_path), *args],
+                           monkeypatch, capsys)
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], err
     assert not any(tmp_path.iterdir())  # nothing half-written
 
 
+@pytest.mark.slow
 def test_multiprocess_run_then_resume_with_the_same_counters(tmp_path):
     half = _run(tmp_path, "mp", "--collector", "multiprocess", "--num-workers", "2", "--total-frames", "240")
     assert half["frames"] == 240 and half["updates"] > 0
@@ -47,6 +50,7 @@ def test_multiprocess_run_then_resume_with_the_same_counters(tmp_path):
     assert full["frames"] == 480 and full["updates"] > half["updates"]
 
 
+@pytest.mark.slow
 def test_ray_smoke_run_on_a_local_instance(tmp_path):
     pytest.importorskip("ray")
     run = _run(tmp_path, "ray", "--collector", "ray", "--num-workers", "1")
@@ -91,6 +95,7 @@ def _gone(pids, within: float) -> bool:
     return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_dead_worker_ends_the_run_with_one_line_and_a_fresh_checkpoint(tmp_path):
     proc, workers, checkpoint = _start_long_run(tmp_path)
@@ -108,6 +113,7 @@ def test_a_dead_worker_ends_the_run_with_one_line_and_a_fresh_checkpoint(tmp_pat
     assert _gone(workers, within=10)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_kill_9_of_the_recipe_leaves_no_worker_behind(tmp_path):
     proc, workers, _ = _start_long_run(tmp_path)

@@ -1,4 +1,5 @@
-"""recipes/decision_transformer.py end to end at the smoke preset, and the comparison reading it."""
+"""recipes/decision_transformer.py: bad settings (fast tier); end to end at the smoke preset, and the
+comparison reading it (slow tier). The DT's dataset, loss and run-time context: tests/pipeline/learn."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ def dt_runs(tmp_path_factory):
     return root, first, second, made
 
 
+@pytest.mark.slow
 def test_smoke_run_trains_experts_a_dataset_and_a_dt_tested_on_unseen_legs(dt_runs):
     root, first, _, _ = dt_runs
     results = json.loads(open(os.path.join(first["run_dir"], "results.json")).read())
@@ -36,6 +38,7 @@ def test_smoke_run_trains_experts_a_dataset_and_a_dt_tested_on_unseen_legs(dt_ru
     assert {"train", "evaluate"} <= set(results["wall_s"])
 
 
+@pytest.mark.slow
 def test_a_second_seed_reuses_the_experts_and_the_dataset(dt_runs):
     root, first, second, made = dt_runs
     assert second["dataset"] == first["dataset"]
@@ -43,6 +46,7 @@ def test_a_second_seed_reuses_the_experts_and_the_dataset(dt_runs):
     assert len([d for d in os.listdir(root / "experts") if "dt_expert" in d]) == 4
 
 
+@pytest.mark.slow
 def test_the_comparison_accepts_dt_runs_and_times_their_step(dt_runs, tmp_path):
     from pipeline.evaluation.compare import compare
 

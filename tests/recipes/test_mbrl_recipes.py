@@ -1,4 +1,5 @@
-"""recipes/fadm.py, grbal.py and rebal.py end to end at the smoke preset, resumed, compared."""
+"""recipes/fadm.py, grbal.py and rebal.py: settings and planner sizes (fast tier); end to end at the smoke
+preset, resumed, compared (slow tier). The learners, planner and controller: tests/pipeline/learn."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ def mbrl_runs(tmp_path_factory):
                                                    "--run-name", name])) for name in RECIPES}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,method", [("fadm", "FADM"), ("grbal", "GrBAL"), ("rebal", "ReBAL")])
 def test_smoke_run_collects_fits_and_is_tested_on_unseen_legs(mbrl_runs, name, method):
     run = mbrl_runs[name]
@@ -37,6 +39,7 @@ def test_smoke_run_collects_fits_and_is_tested_on_unseen_legs(mbrl_runs, name, m
     assert config["learner"] == name
 
 
+@pytest.mark.slow
 def test_the_comparison_accepts_the_runs_and_times_an_mpc_step(mbrl_runs, tmp_path):
     from pipeline.evaluation.compare import compare
 
@@ -48,6 +51,7 @@ def test_the_comparison_accepts_the_runs_and_times_an_mpc_step(mbrl_runs, tmp_pa
     assert (tmp_path / "cmp" / "fig6_boxes.png").is_file()
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_from_its_last_round(tmp_path):
     grbal = RECIPES["grbal"]
     common = ["--preset", "smoke", "--runs-dir", str(tmp_path), "--run-name", "r", "--eval-seconds", "0.1"]

@@ -1,4 +1,5 @@
-"""The meta-SAC recipe end to end at the smoke preset: in-process, by subprocess, resumed, seeded."""
+"""The meta-SAC recipe end to end: the micro run in the fast tier; the smoke preset by subprocess,
+resumed and seeded in the slow tier (``-m slow``)."""
 
 import importlib.util
 import json
@@ -8,6 +9,8 @@ from pathlib import Path
 
 import pytest
 import torch
+
+from tests.conftest import MICRO, run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 RECIPE = ROOT / "recipes" / "meta_sac.py"
@@ -21,15 +24,19 @@ def _recipe():
     return module
 
 
-def _run(tmp_path, name, *extra):
+def _run(tmp_path, name, *extra, preset=("--preset", "smoke")):
     recipe = _recipe()
-    cfg = recipe.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--run-name", name, *extra])
+    cfg = recipe.parse([*preset, "--runs-dir", str(tmp_path), "--run-name", name, *extra])
     return recipe.main(cfg)
 
 
+def _micro(tmp_path, name, *extra):
+    return _run(tmp_path, name, *extra, preset=MICRO)
+
+
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-    return _run(tmp_path_factory.mktemp("runs"), "smoke")
+def smoke_run(micro_runs):
+    return micro_runs.get("meta_sac")
 
 
 def test_smoke_run_writes_results_plots_and_checkpoint(smoke_run):
@@ -46,25 +53,25 @@ def test_smoke_run_writes_results_plots_and_checkpoint(smoke_run):
     assert all(0.0 <= r["MELV"] <= 1.0 and 0.0 <= r["MERP"] <= 1.0 for r in records)
     confusion = results["recognizer"]["confusion"]
     assert sum(map(sum, confusion)) == 16  # one adaptation per Ref+MetaRL episode
-    assert smoke_run["frames"] == 480 and smoke_run["updates"] > 0
+    assert smoke_run["frames"] == 160 and smoke_run["updates"] == 4  # (160 - 40 warm-up) / 80 x 2 + 2
     header = (run / "metrics.csv").read_text().splitlines()[0].split(",")
     for name in ("train/loss_qvalue", "train/loss_actor", "task/FL_hip/MELV", "time/collect_s"):
         assert name in header
 
 
-def test_same_seed_same_first_losses(smoke_run, tmp_path):
-    again = _run(tmp_path, "again")
-    assert again["first_losses"] == pytest.approx(smoke_run["first_losses"], rel=1e-5)
-
-
-def test_resume_continues_the_counters(smoke_run, tmp_path):
-    part = _run(tmp_path, "part", "--total-frames", "240")  # an interrupted run: half the rounds
-    assert part["rounds"] == 3
-    resumed = _run(tmp_path, "resumed", "--resume", str(Path(part["run_dir"]) / "checkpoints/last.pt"))
+def test_resume_continues_the_counters_and_a_seed_repeats_its_losses(smoke_run, tmp_path):
+    part = _micro(tmp_path, "part", "--total-frames", "80")  # an interrupted run: half the rounds
+    assert part["rounds"] == 1
+    # The same seed makes the same first round and gradient step; another seed does not.
+    assert part["first_losses"] == pytest.approx(smoke_run["first_losses"], rel=1e-5)
+    other = _micro(tmp_path, "other", "--total-frames", "80", "--seed", "1")
+    assert other["first_losses"] != pytest.approx(smoke_run["first_losses"], rel=1e-5)
+    resumed = _micro(tmp_path, "resumed", "--resume", str(Path(part["run_dir"]) / "checkpoints/last.pt"))
     for key in ("frames", "rounds", "updates"):
         assert resumed[key] == smoke_run[key], key
 
 
+@pytest.mark.slow
 def test_resume_continues_the_time_totals(tmp_path):
     from pipeline.learn.checkpoint import load_checkpoint, save_checkpoint
 
@@ -90,15 +97,26 @@ def test_evaluate_and_rollout_from_the_checkpoint(smoke_run, tmp_path):
     assert rollout.main(["--policy", ckpt, "--stuck", "HL_knee=2.1", "--seconds", "1.5",
                          "--out", str(out)]) == 0
     adaptation = json.loads((out / "metrics.json").read_text())["adaptation"]
-    assert adaptation["true_leg"] == "HL" and adaptation["predicted_leg"] in ("FL", "FR", "HL", "HR")
+    from pipeline.world.faults import reference_leg_avoiding
+
+    # Algorithm 2 ran: the RAG walks on a leg that avoids the one the recognizer named.
+    assert adaptation["true_leg"] == "HL" and adaptation["adapt_steps"] == 10
+    assert adaptation["reference_leg"] == reference_leg_avoiding([adaptation["predicted_leg"]])
+    assert json.loads((out / "metrics.json").read_text())["stuck"] == {"HL_knee": 2.1}
 
 
-def test_recipe_by_subprocess(tmp_path):
+@pytest.mark.slow
+def test_recipe_by_subprocess_prints_a_quiet_console_and_names_the_run_folder(tmp_path):
     proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path),
                            "--run-name", "sub", "--logger", "csv"], capture_output=True, text=True,
                           timeout=600, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    console = proc.stdout + proc.stderr
+    assert "INFO" not in console and "Traceback" not in console and "q=nan" not in console, console
     assert "test: Ref+MetaRL vs Ref-Only MELV" in proc.stdout
+    assert f"run folder: {tmp_path / 'sub'}" in proc.stdout
+    assert len(proc.stdout.strip().splitlines()) <= 20, proc.stdout  # a short table, not 39 lines
+    assert "evaluate" in proc.stderr  # the evaluation's own progress bar
     assert (tmp_path / "sub" / "results.json").is_file()
 
 
@@ -106,26 +124,30 @@ def test_recipe_by_subprocess(tmp_path):
     (b"\x80\x02garbage", "truncated or not a torch checkpoint"),
     (None, "not a meta-SAC checkpoint"),
 ])
-def test_bad_checkpoint_is_one_clear_line(tmp_path, content, problem):
+def test_bad_checkpoint_is_one_clear_line(tmp_path, content, problem, monkeypatch, capsys):
     path = tmp_path / "bad.pt"
     if content is None:
         torch.save({"hello": 1}, path)
     else:
         path.write_bytes(content)
-    proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path),
-                           "--resume", str(path)], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr and problem in proc.stderr, proc.stderr
+    runs = tmp_path / "runs"
+    argv = ["--preset", "smoke", "--runs-dir", str(runs), "--resume", str(path)]
+    code, _, err = run_cli(_recipe().cli, argv, monkeypatch, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and problem in err, err
+    assert not runs.exists()
 
 
-def test_unknown_preset_is_one_clear_line(tmp_path):
+def test_unknown_preset_is_one_clear_line_by_subprocess(tmp_path):
+    """The one subprocess of this entry point: the real exit code and stderr, no traceback."""
     proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "huge"], capture_output=True, text=True,
                           timeout=300, cwd=tmp_path)
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
     assert proc.returncode == 2 and len(lines) == 1 and "invalid choice: 'huge'" in lines[0], proc.stderr
     assert all(name in lines[0] for name in ("smoke", "quick", "paper")), lines[0]
+    assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_prior_reference_fl_collects_the_prior_phase_with_reference_fl(tmp_path, monkeypatch):
     from pipeline.learn import collection
 
@@ -159,9 +181,8 @@ def test_prior_reference_fl_needs_the_rag(tmp_path):
     (["--experiment", "stuck7"], "unknown experiment 'stuck7'; valid choices: forward, diagonal, stuck1"),
     (["--terrain", "ice"], "unknown terrain 'ice'; valid choices: flat, rough"),
 ])
-def test_bad_experiment_or_terrain_is_one_clear_line(tmp_path, flags, problem):
-    cmd = [sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path), *flags]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
-    assert proc.returncode == 2 and len(lines) == 1 and problem in lines[0], proc.stderr
+def test_bad_experiment_or_terrain_is_one_clear_line(tmp_path, flags, problem, monkeypatch, capsys):
+    code, _, err = run_cli(_recipe().cli, ["--preset", "smoke", "--runs-dir", str(tmp_path), *flags],
+                           monkeypatch, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and problem in err, err
     assert not any(tmp_path.iterdir())

@@ -1,5 +1,7 @@
-"""Baseline and ablation recipes: each smoke preset end to end, and the comparison harness."""
+"""Baseline and ablation recipes: their configs and the comparison harness on micro runs (fast tier);
+each variant's smoke preset end to end and ``compare --train`` (slow tier)."""
 
+import dataclasses
 import importlib
 import importlib.util
 import json
@@ -11,6 +13,8 @@ from pathlib import Path
 
 import pytest
 import torch
+
+from tests.conftest import run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
@@ -57,6 +61,13 @@ def runs(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def micro(micro_runs):
+    """Micro runs of Ref-Only, Ref+MetaRL (context, recognizer) and Ref+PartSAC (neither)."""
+    return {name: micro_runs.get(name) for name in ("ref_only", "meta_sac", "part_sac")}
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(VARIANTS))
 def test_variant_smoke_run_reports_its_method_on_every_task(runs, name):
     results = json.loads((Path(runs[name]["run_dir"]) / "results.json").read_text())
@@ -67,8 +78,8 @@ def test_variant_smoke_run_reports_its_method_on_every_task(runs, name):
     assert runs[name]["updates"] > 0
 
 
-def test_variants_differ_in_what_they_claim(runs):
-    configs = {n: json.loads((Path(r["run_dir"]) / "config.json").read_text()) for n, r in runs.items()}
+def test_variants_differ_in_what_they_claim():
+    configs = {n: dataclasses.asdict(meta.parse(["--preset", "smoke"], _variant(n).Config)) for n in VARIANTS}
     assert configs["full_sac"]["train_tasks"] == "all" and configs["part_sac"]["train_tasks"] == "train"
     assert not configs["redq"]["use_context"] and configs["redq"]["loss"] == "redq"
     assert configs["noref_meta_sac"]["residual"] == "standing"
@@ -79,9 +90,21 @@ def test_variants_differ_in_what_they_claim(runs):
     assert meta_redq["loss"] == "meta_redq" and meta_redq["use_context"]
     assert meta_redq["train_tasks"] == "train"
     assert (meta_redq["num_critics"], meta_redq["critic_subset"]) == (10, 2)
-    no_ctx = json.loads((Path(runs["part_sac"]["run_dir"]) / "results.json").read_text())
+    base = dataclasses.asdict(meta.parse(["--preset", "smoke"]))
+    for name, config in configs.items():  # each variant is meta-SAC but for what it claims
+        changed = {k for k in base if config[k] != base[k]} - {"recipe", "method"}
+        assert changed, name
+        assert changed <= {"train_tasks", "use_context", "loss", "residual", "num_critics", "critic_subset",
+                           "task_sampling", "residual_bound"}, (name, changed)
+
+
+def test_a_method_without_selection_module_predicts_and_draws_no_recognizer(micro):
+    no_ctx = json.loads((Path(micro["part_sac"]["run_dir"]) / "results.json").read_text())
     assert no_ctx["recognizer"]["accuracy"] is None  # no selection module: nothing predicted
-    assert not (Path(runs["part_sac"]["run_dir"]) / "recognizer_confusion.png").exists()  # nor drawn
+    assert not (Path(micro["part_sac"]["run_dir"]) / "recognizer_confusion.png").exists()  # nor drawn
+    with_ctx = json.loads((Path(micro["meta_sac"]["run_dir"]) / "results.json").read_text())
+    assert with_ctx["recognizer"]["accuracy"] is not None
+    assert (Path(micro["meta_sac"]["run_dir"]) / "recognizer_confusion.png").is_file()
 
 
 class _Built(Exception):
@@ -164,7 +187,7 @@ def test_redq_recipes_build_the_ensemble_their_config_records(recipe):
         validate_config(cfg)
 
 
-def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
+def test_compare_builds_json_and_every_plot(micro, tmp_path, monkeypatch):
     from pipeline.evaluation.compare import compare
     from pipeline.evaluation.figures import FIGURES
 
@@ -174,7 +197,7 @@ def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
         return "extra.png"
 
     monkeypatch.setitem(FIGURES, "extra", extra)
-    dirs = [runs["ref_only"]["run_dir"], runs["part_sac"]["run_dir"], runs["foothold_meta_sac"]["run_dir"]]
+    dirs = [micro[name]["run_dir"] for name in ("ref_only", "part_sac", "meta_sac")]
     result = compare(dirs, str(tmp_path / "cmp"), inference_calls=3)
     files = [importlib.import_module(draw.__module__).FILE for key, draw in FIGURES.items() if key != "extra"]
     assert (tmp_path / "cmp" / "extra.png").read_bytes().startswith(b"drawn for Ref-Only")
@@ -185,29 +208,33 @@ def test_compare_builds_json_and_every_plot(runs, tmp_path, monkeypatch):
     part = result["summary"]["Ref+PartSAC"]["test"]
     assert "| Ref+PartSAC | 1 | 1 | " in summary and f"{part['MELV_mean_of_medians']:.3f}" in summary
     assert result["eval_seeds"]["Ref+PartSAC"] == [1]  # smoke: one evaluation seed, and it says so
-    assert list(part["MELV_per_run"]) == [Path(runs["part_sac"]["run_dir"]).name]
-    assert set(result["methods"]) == {"Ref-Only", "Ref+PartSAC", "Foothold+MetaRL"}
+    assert list(part["MELV_per_run"]) == [Path(micro["part_sac"]["run_dir"]).name]
+    assert set(result["methods"]) == {"Ref-Only", "Ref+PartSAC", "Ref+MetaRL"}
     rec = next(r for r in result["records"] if r["method"] == "Ref+PartSAC" and r["task"] == "HL_knee")
     assert rec["seeds"] == 1 and rec["MELV_min"] <= rec["MELV"] <= rec["MELV_max"]
+    # The table's number is the run's own: one seed, so the median is that run's test mean.
+    run = json.loads((Path(micro["part_sac"]["run_dir"]) / "results.json").read_text())
+    assert part["MELV_mean_of_medians"] == pytest.approx(run["summary"]["test/Ref+PartSAC"]["MELV"])
     assert result["missing"] == {} and set(result["inference"]) == set(result["methods"])
 
 
-def test_compare_reports_a_method_missing_a_task(runs, tmp_path):
+def test_compare_reports_a_method_missing_a_task(micro, tmp_path, capsys):
+    from pipeline import compare
+
     broken = tmp_path / "broken"
     broken.mkdir()
-    src = Path(runs["redq"]["run_dir"])
+    src = Path(micro["meta_sac"]["run_dir"])
     (broken / "config.json").write_text((src / "config.json").read_text())
     results = json.loads((src / "results.json").read_text())
     results["records"] = [r for r in results["records"]
-                          if not (r["task"] == "HR_knee" and r["method"] == "REDQ")]
+                          if not (r["task"] == "HR_knee" and r["method"] == "Ref+MetaRL")]
     (broken / "results.json").write_text(json.dumps(results))
-    proc = subprocess.run([sys.executable, "-m", "pipeline.compare", "--runs", runs["ref_only"]["run_dir"],
-                           str(broken), "--out", str(tmp_path / "cmp"), "--inference-calls", "2"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    assert "MISSING for REDQ: test/HR_knee/one, test/HR_knee/two" in proc.stdout
+    code = compare.main(["--runs", micro["ref_only"]["run_dir"], str(broken), "--out", str(tmp_path / "cmp"),
+                         "--inference-calls", "2"])
+    assert code == 0
+    assert "MISSING for Ref+MetaRL: test/HR_knee/one, test/HR_knee/two" in capsys.readouterr().out
     missing = json.loads((tmp_path / "cmp" / "comparison.json").read_text())["missing"]
-    assert missing == {"REDQ": ["test/HR_knee/one", "test/HR_knee/two"]}
+    assert missing == {"Ref+MetaRL": ["test/HR_knee/one", "test/HR_knee/two"]}
 
 
 def test_paths_written_into_results_are_relative_to_the_project():
@@ -226,18 +253,30 @@ def test_compare_rejects_a_folder_that_is_not_a_run(tmp_path):
     assert proc.returncode == 2 and "has no config.json" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("args, expected", [
+BAD_FIELDS = [
     (["--total-frames", "abc"], "argument --total-frames: invalid int value: 'abc'"),
     (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
-    (["--total-frames", "-5"], "total-frames -5 is out of range; valid: more than 0"),
     (["--speed", "nan"], "speed 'nan' is not a finite number"),
-])
-def test_bad_field_values_get_one_error_line(tmp_path, args, expected):
+]
+
+
+@pytest.mark.parametrize("args, expected", BAD_FIELDS)
+def test_bad_field_values_get_one_error_line(tmp_path, args, expected, monkeypatch, capsys):
+    argv = ["--preset", "smoke", "--runs-dir", str(tmp_path / "runs"), *args]
+    code, _, err = run_cli(_variant("part_sac").cli, argv, monkeypatch, capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and expected in lines[0].lower(), err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_bad_field_by_subprocess_exits_2_with_one_line(tmp_path):
+    """The one subprocess of the variant entry points: the real exit code, no traceback."""
     proc = subprocess.run([sys.executable, str(ROOT / "recipes" / "part_sac.py"), "--preset", "smoke",
-                           "--runs-dir", str(tmp_path / "runs"), *args],
+                           "--runs-dir", str(tmp_path / "runs"), "--total-frames", "-5"],
                           cwd=ROOT, capture_output=True, text=True, timeout=120)
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
-    assert proc.returncode == 2 and len(lines) == 1 and expected in lines[0].lower(), proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "total-frames -5 is out of range; valid: more than 0" in lines[0]
     assert not (tmp_path / "runs").exists()
 
 
@@ -277,19 +316,20 @@ def test_every_numeric_field_of_every_recipe_has_a_range_rule():
         assert numeric_fields(config), recipe
 
 
-def test_table_v_times_a_run_without_checkpoint_on_untrained_networks_of_its_sizes(runs, tmp_path):
+def test_table_v_times_a_run_without_checkpoint_on_untrained_networks_of_its_sizes(micro, tmp_path):
     import shutil
 
     from pipeline.evaluation.compare import compare
 
     bare = tmp_path / "bare"
-    shutil.copytree(runs["part_sac"]["run_dir"], bare, ignore=shutil.ignore_patterns("checkpoints"))
-    result = compare([runs["ref_only"]["run_dir"], str(bare)], str(tmp_path / "cmp"), inference_calls=2)
+    shutil.copytree(micro["part_sac"]["run_dir"], bare, ignore=shutil.ignore_patterns("checkpoints"))
+    result = compare([micro["ref_only"]["run_dir"], str(bare)], str(tmp_path / "cmp"), inference_calls=2)
     assert result["inference"]["Ref+PartSAC"]["median_ms"] > 0
     assert result["inference"]["Ref-Only"]["median_ms"] > 0
     assert "RAG + actor (untrained, the run's sizes)" in (tmp_path / "cmp" / "inference.md").read_text()
 
 
+@pytest.mark.slow
 def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
     import shutil
 
@@ -308,6 +348,7 @@ def test_compare_train_resumes_a_killed_run_from_its_checkpoint(runs, tmp_path):
     assert result["method"] == "Ref+PartSAC"
 
 
+@pytest.mark.slow
 def test_compare_train_runs_each_recipe_then_compares(tmp_path):
     argv = [sys.executable, "-m", "pipeline.compare", "--train", "--recipes", "ref_only", "part_sac",
             "--seeds", "0", "--preset", "smoke", "--parallel", "2", "--runs-dir", str(tmp_path / "runs"),
@@ -323,6 +364,7 @@ def test_compare_train_runs_each_recipe_then_compares(tmp_path):
     assert again.returncode == 0 and "started" not in again.stderr + again.stdout  # all finished: skipped
 
 
+@pytest.mark.slow
 def test_compare_train_on_lite3_passes_the_robot_to_every_recipe(tmp_path, lite3_urdf):
     """Skipped (by the fixture) when the Lite3 URDF is absent; the URDF is never copied."""
     argv = [sys.executable, "-m", "pipeline.compare", "--train", "--recipes", "ref_only", "meta_redq",

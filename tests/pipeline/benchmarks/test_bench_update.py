@@ -9,13 +9,14 @@ from pipeline.learn.agent import AgentConfig
 SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))
 
 
-def test_bench_update_reports_both_sides():
-    result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL, compile=False)
-    assert result["project_ms"] > 0 and result["plain_ms"] > 0
-    assert result["ratio"] == pytest.approx(result["project_ms"] / result["plain_ms"])
-    # Ref+MetaREDQ's step, measured in the same run, against meta-SAC's.
-    assert result["project_meta_redq_vs_project"] == pytest.approx(result["project_meta_redq_ms"]
-                                                                   / result["project_ms"])
+def test_bench_update_reports_each_sides_best_round():
+    result = bench_update(tasks=2, batch=8, context=4, steps=2, rounds=2, config=SMALL, compile=False)
+    sides = {"plain", "project", "project_fused_adam", "project_meta_redq"}
+    assert set(result["all_s"]) == sides
+    for side, rounds in result["all_s"].items():  # every side timed the same rounds of the same steps
+        assert len(rounds) == 2 and all(t > 0 for t in rounds), side
+        assert result[f"{side}_ms"] == pytest.approx(1e3 * min(rounds)), side  # its best round
+    assert result["ratio"] == pytest.approx(min(result["all_s"]["project"]) / min(result["all_s"]["plain"]))
 
 
 def test_plain_step_trains_every_network():
@@ -35,6 +36,7 @@ def test_plain_step_trains_every_network():
     assert any(not torch.equal(a, b) for a, b in zip(before, plain.v_target.parameters()))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("collector", ["sync", "multiprocess"])
 def test_bench_loop_case_runs_the_recipe_as_its_own_process(collector):
     from pipeline.benchmarks.loop import run_case
@@ -44,8 +46,11 @@ def test_bench_loop_case_runs_the_recipe_as_its_own_process(collector):
     assert row["frames_per_s"] > 0 and row["wall_s"]["train"] >= row["wall_s"]["update"] > 0
 
 
+@pytest.mark.slow
 def test_bench_update_reports_eager_and_compiled_side_by_side():
     result = bench_update(tasks=2, batch=8, context=4, steps=1, rounds=1, config=SMALL, compile=True)
+    assert set(result["all_s"]) >= {"project_fused_adam", "project_compiled"}
     for name in ("project_fused_adam", "project_compiled"):
-        assert result[f"{name}_ms"] > 0 and result[f"{name}_vs_project"] > 0
-    assert result["warmup_s"]["project_compiled"] > 0
+        assert result[f"{name}_ms"] == pytest.approx(1e3 * min(result["all_s"][name]))
+    # The compiled side's warm-up holds torch.compile's tracing: far longer than an eager warm-up.
+    assert result["warmup_s"]["project_compiled"] > 10 * result["warmup_s"]["project_fused_adam"]

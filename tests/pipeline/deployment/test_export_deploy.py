@@ -138,28 +138,41 @@ def test_deploy_at_another_motor_rate(exported):
     assert metrics["steps"] == 20 and np.all(np.isfinite(data["q"]))
 
 
-def _bad(tmp_path, argv):
-    proc = subprocess.run([sys.executable, "-m", "pipeline.deploy", *argv, "--out", str(tmp_path / "o")],
-                          cwd=ROOT, capture_output=True, text=True, timeout=300)
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "pybullet build time" not in ln]
-    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+def _bad(tmp_path, argv, capsys):
+    from pipeline import deploy
+
+    try:
+        code = deploy.main([*argv, "--out", str(tmp_path / "o")])
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1, lines
     assert not (tmp_path / "o").exists()
     return lines[0]
 
 
-def test_malformed_or_mismatched_onnx_directories_fail_cleanly(exported, tmp_path):
+def test_a_folder_without_an_export_by_subprocess_is_one_line_and_exit_2(tmp_path):
+    """The one subprocess of this entry point: the real exit code and stderr, no traceback."""
+    proc = subprocess.run([sys.executable, "-m", "pipeline.deploy", "--onnx", str(tmp_path), "--out",
+                           str(tmp_path / "o")], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "no deploy.json" in lines[0], proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_malformed_or_mismatched_onnx_directories_fail_cleanly(exported, tmp_path, capsys):
     _, out = exported
-    assert "no deploy.json" in _bad(tmp_path, ["--onnx", str(tmp_path)])
+    assert "no deploy.json" in _bad(tmp_path, ["--onnx", str(tmp_path)], capsys)
     broken = tmp_path / "broken"
     shutil.copytree(out, broken)
     (broken / "actor.onnx").write_bytes(b"not a graph")
-    assert "actor.onnx is not a loadable ONNX graph" in _bad(tmp_path, ["--onnx", str(broken)])
+    assert "actor.onnx is not a loadable ONNX graph" in _bad(tmp_path, ["--onnx", str(broken)], capsys)
     other = tmp_path / "other"
     _checkpoint(tmp_path / "z3.pt", latent_dim=3)
     export(str(tmp_path / "z3.pt"), str(other))
     mixed = tmp_path / "mixed"
     shutil.copytree(out, mixed)
     shutil.copy(other / "actor.onnx", mixed / "actor.onnx")
-    assert "different exports" in _bad(tmp_path, ["--onnx", str(mixed)])
-    assert "Nyquist" in _bad(tmp_path, ["--onnx", str(out), "--cutoff-hz", "30"])
-    assert "multiple of the 50 Hz" in _bad(tmp_path, ["--onnx", str(out), "--sim-hz", "1010"])
+    assert "different exports" in _bad(tmp_path, ["--onnx", str(mixed)], capsys)
+    assert "Nyquist" in _bad(tmp_path, ["--onnx", str(out), "--cutoff-hz", "30"], capsys)
+    assert "multiple of the 50 Hz" in _bad(tmp_path, ["--onnx", str(out), "--sim-hz", "1010"], capsys)

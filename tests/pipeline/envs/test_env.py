@@ -86,10 +86,15 @@ def test_gymnasium_env_checks_and_holds_a_stuck_joint():
 
 
 def test_fixed_healthy_fault_matches_bare_sim_reset():
-    env = make_env(make_robot("a1"), SHORT, fault=Fault())
+    from pipeline.world.sim import QuadrupedSim
+
+    env = make_env(make_robot("a1"), SHORT, fault=Fault(), seed=0)
     td = env.reset()
-    assert not td[keys.Q_CMD].isnan().any()
     assert td["task_id"].item() == -1
+    bare = QuadrupedSim(make_robot("a1"), SHORT.sim, seed=0).reset(Fault(), target_vel=SHORT.target_vel)
+    for key in (keys.JOINT_POS, keys.JOINT_VEL, keys.BASE_RPY, keys.Q_CMD):
+        assert torch.allclose(td[key][0], torch.as_tensor(bare[key], dtype=torch.float32), atol=1e-6), key
+    env.close()
 
 
 def test_env_benchmark_runs_and_writes_json(tmp_path):
