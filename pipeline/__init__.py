@@ -1,6 +1,6 @@
 """The motor-stuck locomotion library. The modules here are the public commands (``python -m
 pipeline.rollout``, ``.evaluate``, ``.compare``, ``.export``, ``.deploy``, ``.bench``); the layers
-below are the subpackages, one per folder (see the README, "Where things live")."""
+below are the subpackages, one per folder (see docs/architecture.md)."""
 
 import os as _os
 

@@ -1,16 +1,23 @@
 """Evaluate Ref-Only and Ref+MetaRL on every train and test task at Fig. 3's two cases.
 
     python -m pipeline.evaluate --checkpoint runs/<run>/checkpoints/last.pt [--seeds 0 1 2] [--out DIR]
+    python -m pipeline.evaluate --checkpoint ... --diagnose [--per-task 25] [--seeds 0]
 
 Writes ``results.json`` (one record per task, split, case and method with MELV and
 MERP over seeds, plus the recognizer's accuracy and confusion matrix), Fig. 3-style
 bar charts (``fig3_bars.png``) and the confusion matrix (``recognizer_confusion.png``, for a
 policy with a recognizer).
 Ref-Only is deterministic (the RAG reads clean contacts), so it runs once per case.
+
+``--diagnose`` runs the selection module's diagnostics instead (``diagnostics.json``): the
+recognizer per leg and a probe of the task from z on fresh Algorithm-2 contexts, the KL per
+latent dimension, and MELV/MERP with z or the reference leg ablated on the training tasks
+(``--seeds`` are the ablations' evaluation seeds).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 
@@ -24,7 +31,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--out", default=None, help="default: the run folder of the checkpoint")
     parser.add_argument("--urdf", default=None, help="URDF path for lite3 runs")
+    parser.add_argument("--diagnose", action="store_true",
+                        help="the selection module's diagnostics instead of the evaluation table")
+    parser.add_argument("--per-task", type=int, default=25,
+                        help="--diagnose: fresh contexts per training task")
     args = parser.parse_args(argv)
+    if args.per_task < 2:
+        parser.error(f"per-task {args.per_task} is out of range; valid: at least 2")
     from pipeline.learn.runspec import agent_from_checkpoint
 
     try:
@@ -32,10 +45,32 @@ def main(argv: list[str] | None = None) -> int:
     except BAD_INPUT as err:
         return fail(err)
     out = args.out or os.path.dirname(os.path.dirname(os.path.abspath(args.checkpoint)))
+    if args.diagnose:
+        return _diagnose(agent, robot, cfg, args, out)
     results = evaluate(agent, robot, splits=cfg.splits(), env_config=cfg.eval_env_config(),
                        seeds=tuple(args.seeds), **cfg.method_kwargs())
     write_results(results, out, f"{robot.name}: {os.path.basename(out)}")
     print(format_table(results, out))
+    return 0
+
+
+def _diagnose(agent, robot, spec, args, out: str) -> int:
+    from pipeline.evaluation.diagnostics import diagnose, format_diagnostics
+    from pipeline.world.errors import RunFailure
+
+    if not spec.method_kwargs()["use_context"]:
+        method = spec.method_kwargs()["method"]
+        return fail(ValueError(f"{args.checkpoint} is a {method} checkpoint: it has no selection module "
+                               "to diagnose (its recipe sets use_context False)"))
+    try:
+        result = diagnose(agent, spec, robot, per_task=args.per_task, ablation_seeds=tuple(args.seeds))
+    except RunFailure as err:
+        return fail(err)
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "diagnostics.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    print(format_diagnostics(result))
+    print(f"written: {os.path.join(out, 'diagnostics.json')}")
     return 0
 
 

@@ -32,6 +32,7 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.envs.stack import env_for_share  # noqa: E402
+from pipeline.evaluation.diagnostics import diagnose, diagnostic_metrics  # noqa: E402
 from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
 from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
 from pipeline.learn.agent import Agent  # noqa: E402
@@ -155,6 +156,16 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 20
     """Rounds between checkpoints (and at the end)."""
+    diagnose_every: int = 100
+    """Rounds between the selection module's training-time diagnostics (the recognizer per leg, a
+    probe of the task from z and the KL per latent dimension on fresh Algorithm-2 contexts, logged
+    as diag/*); 0: only at the end. Runs without a context skip them."""
+    diagnose_contexts: int = 6
+    """Fresh Algorithm-2 contexts per training task for the training-time diagnostics (the end of
+    the run uses twice as many; ``python -m pipeline.evaluate --diagnose`` 25 by default)."""
+    diagnose_ablations: bool = True
+    """At the end of the run: MELV/MERP with z = 0, z of another task, the oracle's and no
+    reference-leg switch, on the training tasks at evaluation seed 0."""
     adam: str = "fused"
     """Adam's implementation: default (torch's choice), foreach or fused (pipeline.bench update)."""
     compile: bool = False
@@ -184,7 +195,8 @@ PRESETS = {
                   batch_size=16, context_batch_size=8, buffer_size=2_000, context_capacity=40,
                   encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32,),
                   critic_hidden=(32,), adapt_steps=10, eval_seeds=(0,), eval_seconds=1.0,
-                  episode_seconds=2.0, checkpoint_every=2, logger="none", collector="sync"),
+                  episode_seconds=2.0, checkpoint_every=2, logger="none", collector="sync",
+                  diagnose_every=0, diagnose_contexts=2, diagnose_ablations=False),
     "quick": {},
     "paper": dict(total_frames=2_000_000, buffer_size=1_000_000, updates_per_round=400,
                   warmup_frames=20_000, batch_size=256,
@@ -300,6 +312,11 @@ def main(cfg: Config) -> dict:
             shown["q_loss"] = f"{stats['train/loss_qvalue']:.3f}"
         bar.set_postfix(shown)
         timer.add("train", time.perf_counter() - started)  # the loop's wall time
+        every = cfg.diagnose_every if cfg.use_context else 0
+        if every and rounds // every > done // every:
+            with timer("diagnose"):  # outside "train": the loop's own time stays comparable
+                log.log(diagnostic_metrics(diagnose(agent, spec, robot, per_task=cfg.diagnose_contexts,
+                                                    ablations=False)), frames)
         if rounds // cfg.checkpoint_every > done // cfg.checkpoint_every or rounds >= total_rounds:
             checkpoint(last_path)
     bar.close()
@@ -312,10 +329,16 @@ def main(cfg: Config) -> dict:
     agent.eval()
     results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
+    if cfg.use_context:
+        with timer("diagnose"):
+            results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,
+                                              ablations=cfg.diagnose_ablations)
     results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")
     log.log(eval_metrics(results), frames)
+    if "diagnostics" in results:
+        log.log(diagnostic_metrics(results["diagnostics"]), frames)
     log.close()
     print(format_table(results, run_dir))
     return {"run_dir": run_dir, "frames": frames, "rounds": rounds, "updates": updates,

@@ -1,7 +1,7 @@
 """The TorchRL environment: a native ``EnvBase`` over ``num_envs`` simulated robots.
 
 Its batch is ``[num_envs]``: one process steps several PyBullet worlds, which
-amortises TorchRL's per-step cost (see README, "Benchmarks"); ``ParallelEnv`` can
+amortises TorchRL's per-step cost (see docs/benchmarks.md); ``ParallelEnv`` can
 still spread such envs over processes. Its action is the absolute joint command
 q* (paper convention); the transforms of ``transforms/`` turn it into a bounded
 residual over the RAG (``RAGResidual``), lock joints at reset

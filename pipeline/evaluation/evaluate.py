@@ -145,6 +145,10 @@ def format_table(results: dict, run_dir: str | None = None) -> str:
         by_split = ", ".join(f"{k} {v:.2f}" for k, v in results["recognizer"]["accuracy_by_split"].items()
                              if v is not None)
         lines.append(f"recognizer: injured leg named in {acc:.0%} of adaptations ({by_split})")
+    if "diagnostics" in results:
+        from pipeline.evaluation.diagnostics import format_diagnostics
+
+        lines.append(format_diagnostics(results["diagnostics"]))
     if run_dir is not None:
         lines.append(f"run folder: {run_dir} (every cell with its spread: results.json)")
     return "\n".join(lines)

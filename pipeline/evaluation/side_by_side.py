@@ -22,7 +22,7 @@ def load_comparison(folder: str) -> dict:
 def side_by_side_markdown(comparisons: dict[str, dict], split: str = "test", *, common: bool = False) -> str:
     """``comparisons``: label (e.g. the robot) -> a loaded ``comparison.json``. Each cell is
     ``metric_cell`` of ``summary.md``; '-' where that comparison lacks the method. ``common``
-    keeps only the methods every comparison has (the README's table: no A1-only rows)."""
+    keeps only the methods every comparison has (the table in docs/baselines.md: no A1-only rows)."""
     labels = list(comparisons)
     present = [set(c["summary"]) for c in comparisons.values()]
     methods = method_order(set.intersection(*present) if common else set.union(*present))

@@ -37,6 +37,7 @@ class Adaptive:
         for i in range(n if self.rag is not None else 0):
             self.rag.set_reference_leg("FL", index=i)  # Algorithm 2, line 2
         self.z = torch.zeros(n, self.agent.config.latent_dim)
+        self.z_var = torch.ones(n, self.agent.config.latent_dim)  # the prior's, until adaptation
         self.context: list[torch.Tensor] = []
         self.predicted: list[str] | None = None
 
@@ -53,7 +54,12 @@ class Adaptive:
         if len(self.context) < self.adapt_steps:
             return
         context = torch.stack(self.context, -2)  # [robots, steps, transition]
-        loc, _ = self.agent.posterior(context)
+        loc, self.z_var = self.agent.posterior(context)
+        self._adapted(loc)
+
+    def _adapted(self, loc: torch.Tensor) -> None:
+        """Algorithm 2 once the context is full: act with the posterior mean, name the injured
+        leg and switch the RAG to a leg that avoids it (the diagnostics' ablations override it)."""
         self.z = loc
         self.predicted = [self.agent.injured_leg(z) for z in loc]
         if self.switch_reference and self.rag is not None:

@@ -27,7 +27,7 @@ Where TorchRL's defaults differ from the paper, and what this module does:
   read ``z`` detached. The recognizer (eq. 17) reads ``z`` detached too, as the
   paper trains it on "the context encoder, which has been previously trained",
   unless ``recognizer_trains_encoder``: then eq. (17)'s gradient also reaches the
-  encoder (a deviation; see the README's paper decisions for why).
+  encoder (a deviation; see docs/reproduction.md for why).
 """
 
 from __future__ import annotations

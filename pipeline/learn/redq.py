@@ -7,7 +7,7 @@ TorchRL's defaults differ from what the comparison needs:
 * ``min_alpha`` defaults to 0.1; the learned alpha starts at the recipe's
   ``alpha_init`` (1e-3), below that floor, so the floor is lowered to 1e-6.
   (With alpha 0.1 the entropy bonus grew the exploration noise until the robots
-  fell, see the README's tried-changes table.)
+  fell, see the tried-changes table in docs/meta-sac.md.)
 * Loss function: L2, as for meta-SAC (TorchRL defaults to smooth-L1).
 * Target entropy: the same bound-scaled target as meta-SAC, dim(A) (log b - 1).
 * Asymmetric inputs: ``REDQLoss.forward`` keeps only the actor's in_keys before it

@@ -39,6 +39,7 @@ NUMERIC_RULES: dict[str, tuple] = {
     "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
     "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
     "num_workers": POSITIVE, "num_critics": POSITIVE, "critic_subset": POSITIVE,
+    "diagnose_every": NON_NEGATIVE, "diagnose_contexts": (2, True, None, False),
     # recipes/decision_transformer.py
     "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
     "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,

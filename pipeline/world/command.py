@@ -14,7 +14,7 @@ from pipeline.world.robots import RobotSpec
 
 DEFAULT_RESIDUAL_BOUND = 0.15
 """Largest joint residual per joint (rad) when nothing else is said. The paper gives none;
-0.15 was chosen on the training reward (README, paper decision 10). The ablations set
+0.15 was chosen on the training reward (docs/reproduction.md, decision 10). The ablations set
 their own (NoRef 0.8 rad, Foothold 0.04 m) in their recipes."""
 
 

@@ -2,7 +2,7 @@
 
 Shared by the TorchRL transform, the gymnasium env, the bare benchmark and the
 deploy path, so it must stay free of torch. Decisions where the printed text is
-ambiguous (see README, "Paper decisions"):
+ambiguous (see docs/reproduction.md):
 
 * Eq. (13) is read as a wrap of each leg's clock into [0, T_stride]: a leg at
   tau < T_st is in stance with S = 1 + tau / T_st (S in [1, 2]); otherwise it

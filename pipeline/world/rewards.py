@@ -1,6 +1,6 @@
 """Table I reward terms and the MELV / MERP metrics, as plain numpy.
 
-Where the table is ambiguous (README, "Paper decisions"):
+Where the table is ambiguous (docs/reproduction.md):
 * r1: exp(-5 * ||v_hat - v||^2) on the world-frame planar velocity (squared norm,
   the form legged_gym uses); the desired yaw is the start heading (0).
 * r3: per foot, the foot's world velocity along the target direction, capped at

@@ -115,7 +115,9 @@ def test_recipe_by_subprocess_prints_a_quiet_console_and_names_the_run_folder(tm
     assert "INFO" not in console and "Traceback" not in console and "q=nan" not in console, console
     assert "test: Ref+MetaRL vs Ref-Only MELV" in proc.stdout
     assert f"run folder: {tmp_path / 'sub'}" in proc.stdout
-    assert len(proc.stdout.strip().splitlines()) <= 20, proc.stdout  # a short table, not 39 lines
+    assert len(proc.stdout.strip().splitlines()) <= 26, proc.stdout  # table and diagnostics, not 39 lines
+    assert "selection module on 16 fresh Algorithm-2 contexts" in proc.stdout  # 2 x 2 per training task
+    assert proc.stdout.strip().splitlines()[-1].startswith("run folder: ")
     assert "evaluate" in proc.stderr  # the evaluation's own progress bar
     assert (tmp_path / "sub" / "results.json").is_file()
 

@@ -46,6 +46,6 @@ def lite3(urdf: str | None = None) -> RobotSpec:
         base_link_names=("TORSO",),
         # The contact solver stops once its residual is below 1e-4 (PyBullet's default, 1e-7,
         # ran every one of its 50 iterations on Lite3's ~5 ground contacts): 0.55x -> 0.74x of
-        # A1's sim steps/s, Ref-Only trot metrics unchanged (README, "Lite3's step cost").
+        # A1's sim steps/s, Ref-Only trot metrics unchanged (docs/benchmarks.md, "Lite3's step cost").
         solver=(("solverResidualThreshold", 1e-4),),
     )

@@ -1,0 +1,214 @@
+"""Does z carry the fault, and does the policy use it? The selection module's diagnostics.
+
+Every number here comes from fresh simulators, never from a replay or context buffer:
+
+* **Held-out contexts** (``held_out_contexts``), collected as Algorithm 2 collects them: a new
+  episode from standing, reference leg FL, z = 0 and the mean action for ``adapt_steps``
+  steps, at stuck angles drawn from the curriculum's widest level with seeds far from every
+  training and evaluation seed. z is the posterior mean of each context.
+* **The recognizer** on them: accuracy overall and per injured leg (``recognizer_report``).
+* **A probe**: how well a simple classifier reads the stuck task from z alone (5-fold
+  cross-validated logistic regression and 5-nearest-neighbours, scikit-learn). A probe near
+  chance says z does not carry the task, whatever the recognizer does.
+* **KL per latent dimension** of the posteriors to the prior: a dimension at about 0 nats
+  carries nothing.
+* **z ablations** (``z_ablations``) on evaluation episodes at Fig. 3's cases: MELV and MERP
+  with z as Algorithm 2 infers it, with z = 0 after adaptation, and with each robot given the
+  posterior z of a robot with another injured leg; and the reference leg from the recognizer,
+  from an oracle (the true injured leg), or never switched from FL.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from pipeline.evaluation.episodes import run_episodes
+from pipeline.learn.adaptation import Adaptive
+from pipeline.world.errors import RunFailure
+from pipeline.world.faults import (
+    CASES,
+    NUM_LEVELS,
+    case_fault,
+    make_fault,
+    reference_leg_avoiding,
+    sample_angle,
+    task_joints,
+    task_leg,
+)
+from pipeline.world.robots import LEGS
+
+DIAGNOSTIC_SEED = 20_000
+"""Seeds of the held-out contexts' angles, simulators and noise: far from every training
+(0-99), evaluation (0-2) and Fig. 10 (10,000) seed."""
+Z_MODES = ("inferred", "zero", "other_task")
+LEG_MODES = ("recognizer", "oracle", "never")
+
+
+def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAGNOSTIC_SEED) -> dict:
+    """z (posterior mean and variance), task, true and predicted injured leg of ``per_task``
+    fresh Algorithm-2 contexts per task; one batched episode of ``adapt_steps`` steps per task."""
+    base = spec.eval_env_config()
+    config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
+    method = spec.method_kwargs()
+    rng = np.random.default_rng(seed)
+    locs, variances, names, predicted = [], [], [], []
+    for t, task in enumerate(tasks):
+        faults = [make_fault({j: sample_angle(j, NUM_LEVELS - 1, rng) for j in task_joints(task)})
+                  for _ in range(per_task)]
+        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=[task_leg(task)] * per_task)
+        run_episodes(robot, faults, config, seed=seed + t, controller=controller,
+                     residual=method["residual"], residual_bound=method["residual_bound"])
+        if controller.predicted is None:
+            raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
+        locs.append(controller.z.numpy())
+        variances.append(controller.z_var.numpy())
+        names += [task] * per_task
+        predicted += controller.predicted
+    return {"z": np.concatenate(locs), "var": np.concatenate(variances), "task": np.array(names),
+            "true_leg": np.array([task_leg(t) for t in names]), "predicted_leg": np.array(predicted)}
+
+
+def recognizer_report(true_leg: np.ndarray, predicted_leg: np.ndarray) -> dict:
+    """Accuracy overall and per true leg (legs absent from ``true_leg`` are left out)."""
+    per_leg = {leg: float(np.mean(predicted_leg[true_leg == leg] == leg))
+               for leg in LEGS if (true_leg == leg).any()}
+    return {"accuracy": float(np.mean(true_leg == predicted_leg)), "per_leg": per_leg,
+            "contexts": int(len(true_leg))}
+
+
+def probe_accuracy(z: np.ndarray, labels: np.ndarray, folds: int = 5) -> dict:
+    """Cross-validated accuracy of logistic regression and 5-NN reading ``labels`` from z, and
+    chance (the largest class's share). ``folds`` drops to the smallest class's size."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import StratifiedKFold, cross_val_score
+    from sklearn.neighbors import KNeighborsClassifier
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    _, counts = np.unique(labels, return_counts=True)
+    chance = float(counts.max() / counts.sum())
+    folds = int(min(folds, counts.min()))
+    if len(counts) < 2 or folds < 2:
+        return {"logistic": None, "knn": None, "chance": chance, "folds": folds}
+    cv = StratifiedKFold(folds, shuffle=True, random_state=0)
+    neighbours = min(5, int(counts.sum() * (folds - 1) / folds) - 1)
+    models = {"logistic": make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000)),
+              "knn": make_pipeline(StandardScaler(), KNeighborsClassifier(neighbours))}
+    out = {name: float(cross_val_score(model, z, labels, cv=cv).mean()) for name, model in models.items()}
+    return {**out, "chance": chance, "folds": folds}
+
+
+def kl_per_dim(z: np.ndarray, var: np.ndarray) -> list[float]:
+    """Mean over contexts of KL(N(z_d, var_d) || N(0, 1)) for each latent dimension d (nats)."""
+    var = np.clip(var, 1e-12, None)
+    return [float(v) for v in (0.5 * (var + z ** 2 - 1.0 - np.log(var))).mean(0)]
+
+
+def other_task_donors(true_legs: list[str]) -> list[int]:
+    """For each robot, the robot whose posterior z it gets in the ``other_task`` ablation: the next
+    one (cyclically) with another injured leg; itself when every robot shares one leg."""
+    n = len(true_legs)
+    return [next((j % n for j in range(i + 1, i + n) if true_legs[j % n] != true_legs[i]), i)
+            for i in range(n)]
+
+
+class AblatedAdaptive(Adaptive):
+    """Algorithm 2 with z or the reference leg replaced after adaptation, and nothing else changed.
+
+    ``z_mode``: ``inferred`` (Algorithm 2), ``zero``, or ``other_task`` (robot i acts with the
+    posterior z of ``other_task_donors(true_legs)[i]``). ``leg_mode``: ``recognizer`` (Algorithm
+    2), ``oracle`` (the leg that avoids the true injured leg) or ``never`` (the reference stays FL).
+    """
+
+    def __init__(self, agent, *, z_mode: str = "inferred", leg_mode: str = "recognizer", **kwargs):
+        if z_mode not in Z_MODES or leg_mode not in LEG_MODES:
+            raise ValueError(f"z_mode one of {Z_MODES}, leg_mode one of {LEG_MODES}")
+        super().__init__(agent, switch_reference=leg_mode == "recognizer", **kwargs)
+        self.z_mode, self.leg_mode = z_mode, leg_mode
+
+    def _adapted(self, loc: torch.Tensor) -> None:
+        super()._adapted(loc)
+        if self.z_mode == "zero":
+            self.z = torch.zeros_like(loc)
+        elif self.z_mode == "other_task":
+            self.z = loc[other_task_donors(list(self.true_legs))]
+        if self.leg_mode == "oracle" and self.rag is not None:
+            for i, leg in enumerate(self.true_legs):
+                self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
+
+
+def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES)) -> dict:
+    """MELV and MERP (mean over ``tasks`` x ``cases`` x ``seeds``) under each z and leg mode."""
+    jobs = [(task, case) for task in tasks for case in cases]
+    faults = [case_fault(task_joints(task), case) for task, case in jobs]
+    true_legs = [task_leg(task) for task, _ in jobs]
+    method = spec.method_kwargs()
+    modes = [(z, "recognizer") for z in Z_MODES] + [("inferred", leg) for leg in LEG_MODES[1:]]
+    out = {}
+    for z_mode, leg_mode in modes:
+        melv, merp = [], []
+        for seed in seeds:
+            controller = AblatedAdaptive(agent, z_mode=z_mode, leg_mode=leg_mode,
+                                         adapt_steps=spec.adapt_steps, true_legs=true_legs)
+            for _, m in run_episodes(robot, faults, spec.eval_env_config(), seed=seed, controller=controller,
+                                     residual=method["residual"], residual_bound=method["residual_bound"]):
+                melv.append(m["MELV"])
+                merp.append(m["MERP"])
+        out[f"z={z_mode},leg={leg_mode}"] = {"MELV": float(np.mean(melv)), "MERP": float(np.mean(merp)),
+                                            "episodes": len(melv)}
+    return out
+
+
+def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True) -> dict:
+    """Every diagnostic of a context-using run on its training tasks (and, on the diagonal
+    experiment, its FL-joint tasks apart: there the reference leg is injured at the start)."""
+    tasks = list(spec.splits()["train"])
+    contexts = held_out_contexts(agent, spec, robot, tasks, per_task)
+    out = {"tasks": tasks, "per_task": per_task,
+           "recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
+           "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
+           "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
+           "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])}
+    if ablations:
+        out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds)}
+        fl_tasks = [t for t in tasks if task_leg(t) == "FL"]
+        if spec.config["experiment"] == "diagonal" and fl_tasks:
+            out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds)
+    return out
+
+
+def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:
+    """The fixed ``diag/*`` metric names a run logs (wandb, metrics.csv)."""
+    out = {"diag/recognizer_accuracy": diagnostics["recognizer"]["accuracy"]}
+    out.update({f"diag/recognizer/{leg}": v for leg, v in diagnostics["recognizer"]["per_leg"].items()})
+    for key in ("probe_task", "probe_leg"):
+        for model in ("logistic", "knn"):
+            if diagnostics[key][model] is not None:
+                out[f"diag/{key}/{model}"] = diagnostics[key][model]
+    out.update({f"diag/kl_dim{d}": v for d, v in enumerate(diagnostics["kl_per_dim"])})
+    for split, rows in diagnostics.get("ablations", {}).items():
+        out.update({f"diag/ablation/{split}/{mode}/MELV": v["MELV"] for mode, v in rows.items()})
+    return out
+
+
+def format_diagnostics(diagnostics: dict) -> str:
+    """A few console lines: the recognizer per leg, the probes, KL per dimension, the ablations."""
+    rec, task, leg = diagnostics["recognizer"], diagnostics["probe_task"], diagnostics["probe_leg"]
+
+    def pct(v):
+        return "-" if v is None else f"{v:.0%}"
+
+    lines = [f"selection module on {rec['contexts']} fresh Algorithm-2 contexts of the training tasks:",
+             f"  recognizer {pct(rec['accuracy'])} ("
+             + ", ".join(f"{k} {pct(v)}" for k, v in rec["per_leg"].items()) + ")",
+             f"  probe of the task from z: logistic {pct(task['logistic'])}, 5-NN {pct(task['knn'])} "
+             f"(chance {pct(task['chance'])}); of the leg: logistic {pct(leg['logistic'])} "
+             f"(chance {pct(leg['chance'])})",
+             "  KL per latent dimension (nats): " + " ".join(f"{v:.2f}" for v in diagnostics["kl_per_dim"])]
+    for split, rows in diagnostics.get("ablations", {}).items():
+        lines.append(f"  z ablations, {split} (MELV / MERP): "
+                     + "; ".join(f"{mode} {v['MELV']:.3f} / {v['MERP']:.3f}" for mode, v in rows.items()))
+    return "\n".join(lines)

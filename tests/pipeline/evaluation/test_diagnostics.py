@@ -1,0 +1,152 @@
+"""The selection module's diagnostics: probe and recognizer on synthetic z, the ablations' swap,
+fresh contexts that never come from a buffer, and ``python -m pipeline.evaluate --diagnose``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline.evaluation import diagnostics
+from pipeline.evaluation.diagnostics import (
+    AblatedAdaptive,
+    kl_per_dim,
+    other_task_donors,
+    probe_accuracy,
+    recognizer_report,
+)
+from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.runspec import agent_from_checkpoint
+from pipeline.world.faults import reference_leg_avoiding
+
+TASKS = np.repeat(["FL_hip", "FL_knee", "FR_hip", "HR_knee"], 30)
+
+
+def test_a_probe_reads_a_z_that_encodes_the_task_and_not_noise():
+    rng = np.random.default_rng(0)
+    centres = {t: rng.normal(size=5) * 3 for t in set(TASKS)}
+    encoded = np.stack([centres[t] for t in TASKS]) + 0.3 * rng.normal(size=(len(TASKS), 5))
+    good, noise = probe_accuracy(encoded, TASKS), probe_accuracy(rng.normal(size=(len(TASKS), 5)), TASKS)
+    assert good["logistic"] > 0.95 and good["knn"] > 0.95
+    assert good["chance"] == pytest.approx(0.25)
+    assert noise["logistic"] < 0.45 and noise["knn"] < 0.45  # chance is 0.25
+
+
+def test_recognizer_report_counts_each_leg_apart():
+    true = np.array(["FL"] * 4 + ["FR"] * 4)
+    predicted = np.array(["FL", "FL", "FL", "HL", "FR", "FR", "FR", "FR"])
+    report = recognizer_report(true, predicted)
+    assert report == {"accuracy": 7 / 8, "per_leg": {"FL": 0.75, "FR": 1.0}, "contexts": 8}
+
+
+def test_kl_per_dim_is_zero_at_the_prior_and_grows_with_the_mean():
+    z, var = np.zeros((3, 2)), np.ones((3, 2))
+    z[:, 1] = 2.0
+    assert kl_per_dim(z, var) == pytest.approx([0.0, 2.0])  # 0.5 * mu^2
+
+
+def test_other_task_donors_always_give_another_injured_leg():
+    legs = ["FL", "FL", "FR", "FR", "HL"]
+    donors = other_task_donors(legs)
+    assert all(legs[d] != legs[i] for i, d in enumerate(donors))
+    assert other_task_donors(["FL", "FL"]) == [0, 1]  # nobody to swap with: z kept
+
+
+class _FakeRAG:
+    def __init__(self, n):
+        self.reference_legs = ["FL"] * n
+
+    def set_reference_leg(self, leg, index):
+        self.reference_legs[index] = leg
+
+
+def _adapted(controller, agent, loc, legs):
+    controller.rag, controller.true_legs = _FakeRAG(len(legs)), legs
+    controller._adapted(loc)
+    return controller
+
+
+def test_the_other_task_ablation_swaps_z_between_robots_and_nothing_else():
+    torch.manual_seed(0)
+    small = dict(encoder_hidden=(8,), recognizer_hidden=(8,), actor_hidden=(8,), critic_hidden=(8,))
+    agent = Agent(AgentConfig(**small))
+    legs = ["FL", "FL", "FR", "FR"]
+    loc = torch.randn(4, 5)
+    plain = _adapted(Adaptive(agent, adapt_steps=1), agent, loc, legs)
+    swapped = _adapted(AblatedAdaptive(agent, z_mode="other_task", adapt_steps=1), agent, loc, legs)
+    assert torch.equal(swapped.z, loc[other_task_donors(legs)]) and not torch.equal(swapped.z, plain.z)
+    # The recognizer read the robot's own z, and the RAG switched as Algorithm 2 would.
+    assert swapped.predicted == plain.predicted
+    assert swapped.rag.reference_legs == plain.rag.reference_legs
+    zero = _adapted(AblatedAdaptive(agent, z_mode="zero", adapt_steps=1), agent, loc, legs)
+    assert torch.equal(zero.z, torch.zeros_like(loc)) and zero.rag.reference_legs == plain.rag.reference_legs
+    never = _adapted(AblatedAdaptive(agent, leg_mode="never", adapt_steps=1), agent, loc, legs)
+    assert never.rag.reference_legs == ["FL"] * 4 and torch.equal(never.z, loc)
+    oracle = _adapted(AblatedAdaptive(agent, leg_mode="oracle", adapt_steps=1), agent, loc, legs)
+    assert oracle.rag.reference_legs == [reference_leg_avoiding([leg]) for leg in legs]
+
+
+def test_held_out_contexts_come_from_fresh_simulators_never_from_a_buffer(micro_runs, monkeypatch):
+    from pipeline.learn import buffers
+
+    checkpoint = str(Path(micro_runs.get()["run_dir"]) / "checkpoints/last.pt")  # trained before the patch
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("a diagnostic read a replay or context buffer")
+
+    monkeypatch.setattr(buffers.TaskBuffers, "sample", forbidden)
+    monkeypatch.setattr(buffers.TaskBuffers, "sample_context", forbidden)
+    seeds, real = [], diagnostics.run_episodes
+
+    def recording(robot, faults, config, *, seed, **kwargs):
+        seeds.append(seed)
+        return real(robot, faults, config, seed=seed, **kwargs)
+
+    monkeypatch.setattr(diagnostics, "run_episodes", recording)
+    agent, robot, spec = agent_from_checkpoint(checkpoint)
+    out = diagnostics.held_out_contexts(agent, spec, robot, ["FL_hip", "FR_knee"], per_task=3)
+    assert list(out["task"]) == ["FL_hip"] * 3 + ["FR_knee"] * 3 and out["z"].shape == (6, 5)
+    assert seeds == [diagnostics.DIAGNOSTIC_SEED, diagnostics.DIAGNOSTIC_SEED + 1]  # no training seed
+    assert (out["var"] < 1.0).all()  # a posterior over 10 context steps, not the prior
+
+
+def test_diagnose_on_a_smoke_checkpoint_writes_every_diagnostic(micro_runs, tmp_path, capsys):
+    from pipeline import evaluate
+
+    ckpt = str(Path(micro_runs.get()["run_dir"]) / "checkpoints/last.pt")
+    capsys.readouterr()
+    assert evaluate.main(["--checkpoint", ckpt, "--diagnose", "--per-task", "2", "--seeds", "0",
+                          "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "diagnostics.json").read_text())
+    assert result["recognizer"]["contexts"] == 8 and set(result["recognizer"]["per_leg"]) == {"FL", "FR"}
+    assert len(result["kl_per_dim"]) == 5
+    modes = set(result["ablations"]["train"])
+    assert modes == {"z=inferred,leg=recognizer", "z=zero,leg=recognizer", "z=other_task,leg=recognizer",
+                     "z=inferred,leg=oracle", "z=inferred,leg=never"}
+    assert all(row["episodes"] == 8 for row in result["ablations"]["train"].values())  # 4 tasks x 2 cases
+    assert "recognizer" in capsys.readouterr().out
+
+
+def test_diagnose_refuses_a_checkpoint_without_selection_module(micro_runs, tmp_path, capsys):
+    from pipeline import evaluate
+
+    ckpt = str(Path(micro_runs.get("part_sac")["run_dir"]) / "checkpoints/last.pt")
+    capsys.readouterr()  # the run's own progress bars
+    assert evaluate.main(["--checkpoint", ckpt, "--diagnose", "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no selection module" in err
+    assert not (tmp_path / "d").exists()
+
+
+def test_diagnose_on_a_bad_checkpoint_is_one_line_and_exit_2(tmp_path, capsys):
+    from pipeline import evaluate
+
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    assert evaluate.main(["--checkpoint", str(bad), "--diagnose", "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error:") and not (tmp_path / "d").exists()
