@@ -164,7 +164,15 @@ def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES)) ->
 
 def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True) -> dict:
     """Every diagnostic of a context-using run on its training tasks (and, on the diagonal
-    experiment, its FL-joint tasks apart: there the reference leg is injured at the start)."""
+    experiment, its FL-joint tasks apart: there the reference leg is injured at the start).
+    The episodes seed torch's global generator; the caller's stream is restored after, so a
+    training run that diagnoses itself draws the same numbers as one that does not."""
+    with torch.random.fork_rng():
+        return _diagnose(agent, spec, robot, per_task=per_task, ablation_seeds=ablation_seeds,
+                         ablations=ablations)
+
+
+def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: bool) -> dict:
     tasks = list(spec.splits()["train"])
     contexts = held_out_contexts(agent, spec, robot, tasks, per_task)
     out = {"tasks": tasks, "per_task": per_task,

@@ -150,3 +150,12 @@ def test_diagnose_on_a_bad_checkpoint_is_one_line_and_exit_2(tmp_path, capsys):
     assert evaluate.main(["--checkpoint", str(bad), "--diagnose", "--out", str(tmp_path / "d")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("error:") and not (tmp_path / "d").exists()
+
+
+def test_diagnose_leaves_the_callers_random_stream_as_it_was(micro_runs):
+    agent, robot, spec = agent_from_checkpoint(str(Path(micro_runs.get()["run_dir"]) / "checkpoints/last.pt"))
+    torch.manual_seed(7)
+    expected = torch.rand(3)
+    torch.manual_seed(7)
+    diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=False)  # its episodes seed torch
+    assert torch.equal(torch.rand(3), expected)
