@@ -32,9 +32,10 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.envs.stack import env_for_share  # noqa: E402
-from pipeline.evaluation.diagnostics import diagnose, diagnostic_metrics  # noqa: E402
+from pipeline.evaluation.diagnostics import collect_adaptation_contexts, diagnose, diagnostic_metrics  # noqa: E402
 from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
 from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
+from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts  # noqa: E402
 from pipeline.learn.agent import Agent  # noqa: E402
 from pipeline.learn.buffers import TaskBuffers  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
@@ -156,6 +157,15 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 20
     """Rounds between checkpoints (and at the end)."""
+    recognizer_contexts: str = "buffer"
+    """What eq. (17)'s cross-entropy reads: buffer (the z of each task's context batch from C_i,
+    the critic's) or adaptation (fresh contexts collected as Algorithm 2 collects them: from
+    standing, z = 0, the mean action, reference leg FL; pipeline/learn/adaptation_contexts.py)."""
+    adaptation_contexts_every: int = 10
+    """recognizer_contexts adaptation: rounds between two collections of fresh contexts."""
+    adaptation_contexts_per_task: int = 4
+    """recognizer_contexts adaptation: contexts per task per collection, and per task in each
+    gradient step's cross-entropy; the store keeps the newest eight collections."""
     diagnose_every: int = 100
     """Rounds between the selection module's training-time diagnostics (the recognizer per leg, a
     probe of the task from z and the KL per latent dimension on fresh Algorithm-2 contexts, logged
@@ -260,6 +270,10 @@ def main(cfg: Config) -> dict:
                          ref_legs=ref_legs, learner_threads=threads, seed=cfg.seed,
                          ray_address=cfg.ray_address)
 
+    # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
+    recognizer_store = (AdaptationContexts(n, 8 * cfg.adaptation_contexts_per_task)
+                        if cfg.recognizer_contexts == "adaptation" else None)
+
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
     frames, rounds, updates = (restore(state, parts, faults=source.curriculum, log=log, timer=timer)
@@ -290,12 +304,21 @@ def main(cfg: Config) -> dict:
                                  f"continue with --resume {last_path}") from None
         frames += got
         stats = round_stats(data, [robots[r] for r in robots_in])
+        if recognizer_store is not None and rounds % cfg.adaptation_contexts_every == 0:
+            with timer("adaptation_contexts"):
+                collect_adaptation_contexts(recognizer_store, agent, spec, robot, tasks,
+                                            cfg.adaptation_contexts_per_task,
+                                            seed=ADAPTATION_SEED + 100 * rounds)
         if frames >= cfg.warmup_frames and buffers.ready(1):
             owed += cfg.updates_per_round * got / frames_per_round  # the preset's update ratio
             with timer("update"):
                 for _ in range(int(owed)):
                     batch, context = buffers.sample()
-                    losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates)
+                    extra = {}
+                    if recognizer_store is not None and len(recognizer_store):
+                        extra["recognizer_context"], extra["recognizer_legs"] = recognizer_store.sample(
+                            cfg.adaptation_contexts_per_task)
+                    losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates, **extra)
                     updates += 1
             owed -= int(owed)
             first_losses = first_losses or {k: float(v.detach()) for k, v in losses.items()}

@@ -48,13 +48,14 @@ LEG_MODES = ("recognizer", "oracle", "never")
 
 
 def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAGNOSTIC_SEED) -> dict:
-    """z (posterior mean and variance), task, true and predicted injured leg of ``per_task``
-    fresh Algorithm-2 contexts per task; one batched episode of ``adapt_steps`` steps per task."""
+    """z (posterior mean and variance), task, true and predicted injured leg, and the context
+    itself ([contexts, adapt_steps, transition]) of ``per_task`` fresh Algorithm-2 contexts per
+    task; one batched episode of ``adapt_steps`` steps per task."""
     base = spec.eval_env_config()
     config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
     method = spec.method_kwargs()
     rng = np.random.default_rng(seed)
-    locs, variances, names, predicted = [], [], [], []
+    locs, variances, names, predicted, raw = [], [], [], [], []
     for t, task in enumerate(tasks):
         faults = [make_fault({j: sample_angle(j, NUM_LEVELS - 1, rng) for j in task_joints(task)})
                   for _ in range(per_task)]
@@ -65,10 +66,26 @@ def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAG
             raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
         locs.append(controller.z.numpy())
         variances.append(controller.z_var.numpy())
+        raw.append(torch.stack(controller.context[: spec.adapt_steps], -2).numpy())
         names += [task] * per_task
         predicted += controller.predicted
     return {"z": np.concatenate(locs), "var": np.concatenate(variances), "task": np.array(names),
-            "true_leg": np.array([task_leg(t) for t in names]), "predicted_leg": np.array(predicted)}
+            "true_leg": np.array([task_leg(t) for t in names]), "predicted_leg": np.array(predicted),
+            "context": np.concatenate(raw)}
+
+
+def collect_adaptation_contexts(store, agent, spec, robot, tasks, per_task: int, seed: int) -> bool:
+    """Add ``per_task`` fresh Algorithm-2 contexts of every task to ``store``
+    (``pipeline.learn.adaptation_contexts.AdaptationContexts``), torch's random stream kept as it
+    was. False, and nothing added, when a task's robots all fell before the context was full."""
+    try:
+        with torch.random.fork_rng():
+            got = held_out_contexts(agent, spec, robot, tasks, per_task, seed=seed)
+    except RunFailure:
+        return False
+    for t, task in enumerate(tasks):
+        store.add(t, torch.from_numpy(got["context"][got["task"] == task]), task_leg(task))
+    return True
 
 
 def recognizer_report(true_leg: np.ndarray, predicted_leg: np.ndarray) -> dict:

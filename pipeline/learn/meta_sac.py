@@ -159,7 +159,12 @@ class MetaSACLoss(nn.Module):
         """Posterior (loc, var) of z for each task's context."""
         return self.encoder(context)
 
-    def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor) -> TensorDict:
+    def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor,
+                recognizer_context: torch.Tensor | None = None,
+                recognizer_legs: torch.Tensor | None = None) -> TensorDict:
+        """``recognizer_context`` [N, C, D] with its labels ``recognizer_legs`` [N]: eq. (17)'s
+        cross-entropy reads their z instead of the tasks' (the recipes' ``recognizer_contexts
+        adaptation``: contexts collected as Algorithm 2 collects them)."""
         tasks, size = batch.shape[:2]
         if self.use_context:
             loc, var = self.infer(context)
@@ -181,7 +186,13 @@ class MetaSACLoss(nn.Module):
         loss_actor, meta = self.sac.actor_loss(detached)
         loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
         loss_value, _ = self.sac.value_loss(detached)
-        logits = self.recognizer(z if self.recognizer_trains_encoder else z.detach())
+        if recognizer_context is not None and self.use_context:
+            r_loc, r_var = self.infer(recognizer_context)
+            z_recog = r_loc + r_var.sqrt() * torch.randn_like(r_loc)
+            legs = recognizer_legs
+        else:
+            z_recog = z
+        logits = self.recognizer(z_recog if self.recognizer_trains_encoder else z_recog.detach())
         loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
         return TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,

@@ -21,16 +21,17 @@ committed results before the throughput work used), multi-tensor (foreach) or on
 
 def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, target_updater, *,
                      compile: bool = False) -> Callable[..., TensorDictBase]:
-    """``step(batch, context, legs, actor=True) -> losses``; ``actor=False`` is the critic warm-up."""
+    """``step(batch, context, legs, actor=True, **extra) -> losses``; ``actor=False`` is the critic
+    warm-up; ``extra`` goes to the loss (meta-SAC's ``recognizer_context`` and ``recognizer_legs``)."""
 
-    def objective(batch, context, legs, actor: bool):
-        losses = loss(batch, context, legs)
+    def objective(batch, context, legs, actor: bool, extra: dict):
+        losses = loss(batch, context, legs, **extra)
         return total_loss(losses, actor=actor), losses
 
     forward = torch.compile(objective) if compile else objective
 
-    def step(batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor, actor: bool = True):
-        total, losses = forward(batch, context, legs, actor)
+    def step(batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor, actor: bool = True, **extra):
+        total, losses = forward(batch, context, legs, actor, extra)
         optimizer.zero_grad()
         total.backward()
         optimizer.step()

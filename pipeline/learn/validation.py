@@ -18,6 +18,8 @@ TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
 """forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
 K stuck joints (``pipeline.world.faults.combo_splits``)."""
 LOGGERS = ("wandb", "csv", "none")
+RECOGNIZER_CONTEXTS = ("buffer", "adaptation")
+"""What eq. (17) reads: the critic's context batch, or contexts collected as Algorithm 2 does."""
 
 
 class ConfigError(BadInput):
@@ -40,6 +42,7 @@ NUMERIC_RULES: dict[str, tuple] = {
     "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
     "num_workers": POSITIVE, "num_critics": POSITIVE, "critic_subset": POSITIVE,
     "diagnose_every": NON_NEGATIVE, "diagnose_contexts": (2, True, None, False),
+    "adaptation_contexts_every": POSITIVE, "adaptation_contexts_per_task": POSITIVE,
     # recipes/decision_transformer.py
     "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
     "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,
@@ -128,6 +131,13 @@ def validate_config(cfg) -> None:
     if prior_fl and (cfg.residual == "standing" or not cfg.use_context):
         raise ConfigError("prior_reference FL needs the RAG and the context phases; valid: --prior-reference "
                           "safe with --residual standing or --no-use-context")
+    recognizer_contexts = getattr(cfg, "recognizer_contexts", "buffer")
+    if recognizer_contexts not in RECOGNIZER_CONTEXTS:
+        raise ConfigError(f"unknown recognizer_contexts {recognizer_contexts!r}; valid choices: "
+                          f"{', '.join(RECOGNIZER_CONTEXTS)}")
+    if recognizer_contexts == "adaptation" and (not cfg.use_context or cfg.task_sampling != "per_robot"):
+        raise ConfigError("recognizer_contexts adaptation needs the selection module and a robot per task; "
+                          "valid: --use-context --task-sampling per_robot, or --recognizer-contexts buffer")
     workers = getattr(cfg, "collector", "sync") != "sync"
     if workers and prior_fl:
         raise ConfigError("prior_reference FL switches the RAG's leg from this process; valid: "

@@ -1,0 +1,81 @@
+"""Eq. (17) on contexts collected as Algorithm 2 collects them: the store, the loss, the recipe."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from pipeline.learn.adaptation_contexts import AdaptationContexts
+from pipeline.learn.agent import Agent, AgentConfig
+from pipeline.learn.buffers import transition_dim
+from pipeline.learn.meta_sac import MetaSACLoss
+from pipeline.learn.validation import ConfigError
+from tests.conftest import MICRO, recipe_module
+from tests.pipeline.learn.test_meta_sac import _batch
+
+SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=(16,), critic_hidden=(16,))
+
+
+def test_the_store_keeps_the_newest_contexts_of_each_task_and_labels_them():
+    store = AdaptationContexts(num_tasks=2, capacity=3)
+    store.add(0, torch.arange(4.0)[:, None, None].expand(4, 5, 2), "FL")  # contexts 0..3 of task 0
+    assert len(store) == 3 and [float(c[0, 0]) for c in store.contexts[0]] == [1.0, 2.0, 3.0]
+    contexts, legs = store.sample(6, generator=torch.Generator().manual_seed(0))
+    assert contexts.shape == (6, 5, 2) and legs.tolist() == [0] * 6  # task 1 has none yet: left out
+    store.add(1, torch.full((2, 5, 2), 9.0), "HR")
+    contexts, legs = store.sample(2)
+    assert legs.tolist() == [0, 0, 3, 3] and (contexts[2:] == 9.0).all()
+
+
+def test_the_recognizer_reads_the_adaptation_contexts_and_trains_the_encoder_through_them():
+    torch.manual_seed(0)
+    agent = Agent(SMALL)
+    loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                       recognizer=agent.recognizer, recognizer_trains_encoder=True)
+    batch, context, legs = _batch(), torch.randn(2, 6, transition_dim()), torch.tensor([0, 1])
+    extra = torch.randn(4, 10, transition_dim())
+    torch.manual_seed(1)
+    a = loss(batch, context, legs, recognizer_context=extra, recognizer_legs=torch.tensor([0, 0, 1, 1]))
+    torch.manual_seed(1)
+    b = loss(batch, context, legs, recognizer_context=extra, recognizer_legs=torch.tensor([2, 2, 3, 3]))
+    assert not torch.isclose(a["loss_recognizer"], b["loss_recognizer"])  # their labels, not the tasks'
+    torch.manual_seed(1)
+    assert torch.isclose(a["loss_qvalue"], b["loss_qvalue"])  # the critic's z is the tasks' own
+    agent.zero_grad()
+    a["loss_recognizer"].backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.encoder.parameters())
+
+
+def test_a_micro_run_collects_adaptation_contexts_and_trains_on_them(tmp_path, monkeypatch):
+    from pipeline.cli import parse_config
+    from pipeline.evaluation import diagnostics
+
+    calls = []
+    real = diagnostics.collect_adaptation_contexts
+
+    def counting(store, *args, **kwargs):
+        calls.append(kwargs["seed"])
+        return real(store, *args, **kwargs)
+
+    module = recipe_module("meta_sac")
+    monkeypatch.setattr(module, "collect_adaptation_contexts", counting)
+    argv = [*MICRO, "--runs-dir", str(tmp_path), "--recognizer-contexts", "adaptation",
+            "--adaptation-contexts-every", "1", "--adaptation-contexts-per-task", "2"]
+    out = module.main(parse_config(module.Config, module.PRESETS, argv))
+    assert calls == [50_000, 50_100]  # one collection per round, fresh seeds each time
+    assert out["results"]["wall_s"]["adaptation_contexts"] > 0 and out["updates"] == 4
+
+
+def test_adaptation_contexts_need_the_selection_module():
+    from pipeline.cli import parse_config
+
+    module = recipe_module("part_sac")
+
+    def config(value):
+        argv = ["--preset", "smoke", "--recognizer-contexts", value]
+        return parse_config(module.Config, module.PRESETS, argv)
+
+    with pytest.raises(ConfigError, match="recognizer_contexts adaptation needs the selection module"):
+        module.main(config("adaptation"))
+    with pytest.raises(ConfigError, match="unknown recognizer_contexts 'both'; valid choices: buffer, adapt"):
+        module.main(config("both"))
