@@ -103,9 +103,11 @@ def test_env_benchmark_runs_and_writes_json(tmp_path):
                        "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert [row["num_envs"] for row in result["rows"]] == [1, 2]
-    assert all(row["bare_steps_per_s"] > 0 and row["torchrl_steps_per_s"] > 0 for row in result["rows"])
-    assert np.isclose(result["rows"][0]["ratio"],
-                      result["rows"][0]["torchrl_steps_per_s"] / result["rows"][0]["bare_steps_per_s"])
+    assert result["steps_per_round"] == 5 and result["rounds"] == 1
+    for row in result["rows"]:  # each side reports its best round of the ones it timed
+        assert len(row["bare_all"]) == len(row["torchrl_all"]) == 1
+        assert row["bare_steps_per_s"] == max(row["bare_all"])
+        assert row["torchrl_steps_per_s"] == max(row["torchrl_all"])
 
 
 def _short_faulty_env():
