@@ -21,6 +21,9 @@ class MetricLog:
             offline = not os.environ.get("WANDB_API_KEY")
             if offline:
                 os.environ.setdefault("WANDB_MODE", "offline")
+            # wandb prints a banner and, at the end, a 30-line history of every metric; the run
+            # folder (printed by the recipe) holds its files. WANDB_SILENT=false brings it back.
+            os.environ.setdefault("WANDB_SILENT", "true")
             self.logger = WandbLogger(exp_name=run_name, offline=offline, save_dir=run_dir,
                                       project=project, config=config, log_env_packages=False)
         elif kind == "csv":
