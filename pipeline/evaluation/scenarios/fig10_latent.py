@@ -11,7 +11,6 @@ t-SNE as separating hips and knees but mixing the abduction joints)."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 
@@ -24,12 +23,11 @@ from sklearn.manifold import TSNE  # noqa: E402
 from sklearn.model_selection import cross_val_predict  # noqa: E402
 from sklearn.neighbors import KNeighborsClassifier  # noqa: E402
 
-from pipeline.evaluation.policy_rollout import checkpoint_episodes  # noqa: E402
+from pipeline.evaluation.diagnostics import held_out_contexts  # noqa: E402
 from pipeline.evaluation.scenarios.common import checkpoint_path  # noqa: E402
 from pipeline.evaluation.scenarios.runs import DIAGONAL  # noqa: E402
 from pipeline.learn.runspec import agent_from_checkpoint  # noqa: E402
-from pipeline.world.errors import RunFailure  # noqa: E402
-from pipeline.world.faults import NUM_LEVELS, joint_kind, make_fault, sample_angle  # noqa: E402
+from pipeline.world.faults import NUM_LEVELS, joint_kind  # noqa: E402
 from pipeline.world.robots import JOINT_NAMES, LEGS  # noqa: E402
 
 RUNS = {"meta_sac": DIAGONAL}
@@ -43,24 +41,12 @@ MARKERS = {"ab": "o", "hip": "^", "knee": "s"}
 
 def latent_contexts(run_dir: str, per_joint: int = PER_JOINT, seed: int = CONTEXT_SEED) -> dict:
     """z (posterior mean), stuck joint, true and predicted injured leg of ``per_joint``
-    adaptations per joint; one batched episode of ``adapt_steps`` steps per joint."""
+    adaptations per joint; one batched episode of ``adapt_steps`` steps per joint (the
+    diagnostics' ``held_out_contexts``, at this figure's own seeds)."""
     agent, robot, spec = agent_from_checkpoint(checkpoint_path(run_dir))
-    base = spec.eval_env_config()
-    config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
-    rng = np.random.default_rng(seed)
-    zs, joints, predicted = [], [], []
-    for j, joint in enumerate(JOINT_NAMES):
-        faults = [make_fault({joint: sample_angle(joint, NUM_LEVELS - 1, rng)}) for _ in range(per_joint)]
-        leg = joint.split("_")[0]
-        _, controller = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed + j,
-                                            true_legs=[leg] * per_joint, use_context=True)
-        if controller.predicted is None:
-            raise RunFailure(f"every robot with {joint} stuck fell before {spec.adapt_steps} context steps")
-        zs.append(controller.z.numpy())
-        joints += [joint] * per_joint
-        predicted += controller.predicted
-    return {"z": np.concatenate(zs), "joint": np.array(joints),
-            "true_leg": np.array([j.split("_")[0] for j in joints]), "predicted_leg": np.array(predicted)}
+    data = held_out_contexts(agent, spec, robot, JOINT_NAMES, per_joint, seed=seed)
+    return {"z": data["z"], "joint": data["task"], "true_leg": data["true_leg"],
+            "predicted_leg": data["predicted_leg"]}
 
 
 def knn_accuracy(z: np.ndarray, joints: np.ndarray) -> dict:
