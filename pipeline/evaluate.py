@@ -63,7 +63,8 @@ def _diagnose(agent, robot, spec, args, out: str) -> int:
         return fail(ValueError(f"{args.checkpoint} is a {method} checkpoint: it has no selection module "
                                "to diagnose (its recipe sets use_context False)"))
     try:
-        result = diagnose(agent, spec, robot, per_task=args.per_task, ablation_seeds=tuple(args.seeds))
+        result = diagnose(agent, spec, robot, per_task=args.per_task, ablation_seeds=tuple(args.seeds),
+                          show_progress=True)
     except RunFailure as err:
         return fail(err)
     os.makedirs(out, exist_ok=True)

@@ -355,7 +355,7 @@ def main(cfg: Config) -> dict:
     if cfg.use_context:
         with timer("diagnose"):
             results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,
-                                              ablations=cfg.diagnose_ablations)
+                                              ablations=cfg.diagnose_ablations, show_progress=True)
     results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     write_results(results, run_dir, f"{robot.name}: {name}")

@@ -47,7 +47,8 @@ Z_MODES = ("inferred", "zero", "other_task")
 LEG_MODES = ("recognizer", "oracle", "never")
 
 
-def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAGNOSTIC_SEED) -> dict:
+def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAGNOSTIC_SEED,
+                      progress=None) -> dict:
     """z (posterior mean and variance), task, true and predicted injured leg, and the context
     itself ([contexts, adapt_steps, transition]) of ``per_task`` fresh Algorithm-2 contexts per
     task; one batched episode of ``adapt_steps`` steps per task."""
@@ -64,6 +65,8 @@ def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAG
                      residual=method["residual"], residual_bound=method["residual_bound"])
         if controller.predicted is None:
             raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
+        if progress is not None:
+            progress.update(1)
         locs.append(controller.z.numpy())
         variances.append(controller.z_var.numpy())
         raw.append(torch.stack(controller.context[: spec.adapt_steps], -2).numpy())
@@ -157,7 +160,7 @@ class AblatedAdaptive(Adaptive):
                 self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
 
 
-def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES)) -> dict:
+def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), progress=None) -> dict:
     """MELV and MERP (mean over ``tasks`` x ``cases`` x ``seeds``) under each z and leg mode."""
     jobs = [(task, case) for task in tasks for case in cases]
     faults = [case_fault(task_joints(task), case) for task, case in jobs]
@@ -174,34 +177,47 @@ def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES)) ->
                                      residual=method["residual"], residual_bound=method["residual_bound"]):
                 melv.append(m["MELV"])
                 merp.append(m["MERP"])
+            if progress is not None:
+                progress.update(1)
         out[f"z={z_mode},leg={leg_mode}"] = {"MELV": float(np.mean(melv)), "MERP": float(np.mean(merp)),
                                             "episodes": len(melv)}
     return out
 
 
-def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True) -> dict:
+def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True,
+             show_progress: bool = False) -> dict:
     """Every diagnostic of a context-using run on its training tasks (and, on the diagonal
     experiment, its FL-joint tasks apart: there the reference leg is injured at the start).
     The episodes seed torch's global generator; the caller's stream is restored after, so a
     training run that diagnoses itself draws the same numbers as one that does not."""
     with torch.random.fork_rng():
         return _diagnose(agent, spec, robot, per_task=per_task, ablation_seeds=ablation_seeds,
-                         ablations=ablations)
+                         ablations=ablations, show_progress=show_progress)
 
 
-def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: bool) -> dict:
+def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: bool,
+              show_progress: bool) -> dict:
+    from tqdm import tqdm
+
     tasks = list(spec.splits()["train"])
-    contexts = held_out_contexts(agent, spec, robot, tasks, per_task)
+    fl_tasks = [t for t in tasks if task_leg(t) == "FL"] if spec.config["experiment"] == "diagonal" else []
+    modes = len(Z_MODES) + len(LEG_MODES) - 1  # z modes with the recognizer's leg, then the other legs
+    sets = len(tasks) + (modes * len(ablation_seeds) * (1 + bool(fl_tasks)) if ablations else 0)
+    bar = tqdm(total=sets, desc="diagnose (episode sets)", unit="set", dynamic_ncols=True,
+               disable=not show_progress)
+    contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar)
     out = {"tasks": tasks, "per_task": per_task,
            "recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
            "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
            "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
            "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])}
     if ablations:
-        out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds)}
-        fl_tasks = [t for t in tasks if task_leg(t) == "FL"]
-        if spec.config["experiment"] == "diagonal" and fl_tasks:
-            out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds)
+        out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds,
+                                                 progress=bar)}
+        if fl_tasks:
+            out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds,
+                                                       progress=bar)
+    bar.close()
     return out
 
 
