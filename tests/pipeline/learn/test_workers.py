@@ -132,8 +132,9 @@ def test_workers_fill_the_same_buffers_as_sync(collected):
         a, b = sync.replay[task], workers.replay[task]
         assert len(a) == 2 * 2 * STEPS and len(b) == rounds[task] * 2 * STEPS
         assert set(a.storage[:len(a)].keys(True, True)) == set(b.storage[:len(b)].keys(True, True))
-        for key in a.storage[:1].keys(True, True):
-            assert a.storage[:len(a)][key].shape == b.storage[:len(b)][key].shape, key
+        for key in a.storage[:1].keys(True, True):  # same entries; a fast worker may hold a round more
+            assert a.storage[:len(a)][key].shape[1:] == b.storage[:len(b)][key].shape[1:], key
+            assert b.storage[:len(b)][key].shape[0] == len(b), key
         # C_i holds this task's latest round only (emptied at the round's start)
         assert len(sync.context[task]) == len(workers.context[task]) == 2 * STEPS
 
