@@ -6,6 +6,7 @@ from pipeline.bench import main
 from pipeline.benchmarks.inference import bench_inference, report
 
 
+@pytest.mark.slow  # 16 s: it times the MPC and DT steps too
 def test_bench_inference_reports_every_case():
     result = bench_inference(calls=3, rounds=1, context_steps=5)
     for case in ("rag_only", "onnx_step", "torch_step", "onnx_adapt", "torch_adapt"):

@@ -114,6 +114,7 @@ def _short_faulty_env():
     return make_env(make_robot("a1"), SHORT, tasks=["FL_knee"])
 
 
+@pytest.mark.slow  # 11 s: two spawned worker processes
 def test_env_runs_inside_parallel_env():
     from torchrl.envs import ParallelEnv
 
