@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 from pipeline.evaluation.episodes import run_episodes
+from pipeline.evaluation.policy_rollout import checkpoint_episodes
 from pipeline.learn.adaptation import Adaptive
 from pipeline.world.errors import RunFailure
 from pipeline.world.faults import (
@@ -54,15 +55,13 @@ def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAG
     task; one batched episode of ``adapt_steps`` steps per task."""
     base = spec.eval_env_config()
     config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
-    method = spec.method_kwargs()
     rng = np.random.default_rng(seed)
     locs, variances, names, predicted, raw = [], [], [], [], []
     for t, task in enumerate(tasks):
         faults = [make_fault({j: sample_angle(j, NUM_LEVELS - 1, rng) for j in task_joints(task)})
                   for _ in range(per_task)]
-        controller = Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=[task_leg(task)] * per_task)
-        run_episodes(robot, faults, config, seed=seed + t, controller=controller,
-                     residual=method["residual"], residual_bound=method["residual_bound"])
+        _, controller = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed + t,
+                                            true_legs=[task_leg(task)] * per_task, use_context=True)
         if controller.predicted is None:
             raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
         if progress is not None:

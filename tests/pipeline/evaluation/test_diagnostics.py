@@ -100,13 +100,15 @@ def test_held_out_contexts_come_from_fresh_simulators_never_from_a_buffer(micro_
 
     monkeypatch.setattr(buffers.TaskBuffers, "sample", forbidden)
     monkeypatch.setattr(buffers.TaskBuffers, "sample_context", forbidden)
-    seeds, real = [], diagnostics.run_episodes
+    from pipeline.evaluation import policy_rollout
+
+    seeds, real = [], policy_rollout.run_episodes
 
     def recording(robot, faults, config, *, seed, **kwargs):
         seeds.append(seed)
         return real(robot, faults, config, seed=seed, **kwargs)
 
-    monkeypatch.setattr(diagnostics, "run_episodes", recording)
+    monkeypatch.setattr(policy_rollout, "run_episodes", recording)
     agent, robot, spec = agent_from_checkpoint(checkpoint)
     out = diagnostics.held_out_contexts(agent, spec, robot, ["FL_hip", "FR_knee"], per_task=3)
     assert list(out["task"]) == ["FL_hip"] * 3 + ["FR_knee"] * 3 and out["z"].shape == (6, 5)
