@@ -30,18 +30,56 @@ def kl_to_standard_normal(loc: torch.Tensor, var: torch.Tensor) -> torch.Tensor:
     return 0.5 * (var + loc.pow(2) - 1.0 - var.log()).sum(-1)
 
 
+ENCODER_INPUTS = ("raw", "normalized_delta")
+"""What each transition's Gaussian is computed from: raw (s, a, r, s'), as PEARL and the paper
+feed it; normalized_delta ((s, a, r, s') and s' - s, each feature standardized with statistics
+fixed once from the warm-up data). A stuck joint's signature is a change of its angle near 0
+while the others trot; s' - s states it directly, and standardizing keeps the joint velocities
+(tens of rad/s) from drowning it (results/encoder/README.md, decision 6)."""
+
+
 class ContextEncoder(nn.Module):
-    """Plain core: ``context`` (..., N, transition_dim) -> posterior ``(loc, var)`` (..., latent)."""
+    """Plain core: ``context`` (..., N, transition_dim) -> posterior ``(loc, var)`` (..., latent).
+
+    ``state_dim`` given (``normalized_delta``): the transition's s' - s is appended, and every
+    feature is shifted and scaled by buffers that ``fit_normalization`` sets (identity until
+    then); the buffers travel with the weights, into checkpoints and the ONNX graph.
+    """
 
     def __init__(self, transition_dim: int, latent_dim: int = 5,
-                 hidden: tuple[int, ...] = (200, 200, 200)):
+                 hidden: tuple[int, ...] = (200, 200, 200), *, state_dim: int | None = None):
         super().__init__()
-        self.latent_dim = latent_dim
-        self.net = MLP(in_features=transition_dim, out_features=2 * latent_dim, num_cells=list(hidden),
+        self.latent_dim, self.state_dim = latent_dim, state_dim
+        features = transition_dim + (state_dim or 0)
+        if state_dim is not None:
+            self.register_buffer("input_shift", torch.zeros(features))
+            self.register_buffer("input_scale", torch.ones(features))
+            self.register_buffer("normalization_fitted", torch.zeros((), dtype=torch.bool))
+        self.net = MLP(in_features=features, out_features=2 * latent_dim, num_cells=list(hidden),
                        activation_class=nn.ReLU)
 
+    def features(self, context: torch.Tensor) -> torch.Tensor:
+        if self.state_dim is None:
+            return context
+        d = self.state_dim
+        delta = context[..., -d:] - context[..., :d]  # s' - s: the layout is (s, a, r, s')
+        return (torch.cat([context, delta], -1) - self.input_shift) / self.input_scale
+
+    @torch.no_grad()
+    def fit_normalization(self, transitions: torch.Tensor) -> None:
+        """Fix the feature statistics from ``transitions`` [N, transition_dim] (once, after the
+        warm-up); a feature that never varies keeps scale 1."""
+        if self.state_dim is None:
+            raise ValueError("fit_normalization needs the normalized_delta inputs (state_dim)")
+        d = self.state_dim
+        raw = torch.cat([transitions, transitions[:, -d:] - transitions[:, :d]], -1)
+        std = raw.std(0)
+        self.input_shift.copy_(raw.mean(0))
+        self.input_scale.copy_(torch.where(std > 1e-6, std, torch.ones_like(std)))
+        self.normalization_fitted.fill_(True)
+
     def forward(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        out = self.net(context)
+        out = self.net(self.features(context))
         loc, raw = out.split(self.latent_dim, dim=-1)
         return product_of_gaussians(loc, nn.functional.softplus(raw))
 

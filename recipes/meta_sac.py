@@ -140,6 +140,10 @@ class Config:
     fixed_alpha: bool = False
     latent_dim: int = 5
     encoder_hidden: tuple[int, ...] = (200, 200, 200)
+    encoder_inputs: str = "raw"
+    """What the context encoder reads per transition: raw ((s, a, r, s'), the paper's) or
+    normalized_delta (also s' - s, every feature standardized with statistics fixed from the
+    warm-up data: modules/context_encoder.py)."""
     recognizer_hidden: tuple[int, ...] = (200, 200, 200)
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (256, 256)
@@ -165,7 +169,11 @@ class Config:
     """recognizer_contexts adaptation: rounds between two collections of fresh contexts."""
     adaptation_contexts_per_task: int = 4
     """recognizer_contexts adaptation: contexts per task per collection, and per task in each
-    gradient step's cross-entropy; the store keeps the newest eight collections."""
+    gradient step's cross-entropy."""
+    adaptation_contexts_keep: int = 0
+    """recognizer_contexts adaptation: collections the store keeps per task, newest first; 0
+    keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
+    results/encoder/README.md)."""
     diagnose_every: int = 100
     """Rounds between the selection module's training-time diagnostics (the recognizer per leg, a
     probe of the task from z and the KL per latent dimension on fresh Algorithm-2 contexts, logged
@@ -213,6 +221,11 @@ PRESETS = {
                   actor_warmup_updates=10_000, actor_lr=3e-4,
                   actor_hidden=(300, 300, 300), critic_hidden=(300, 300, 300), checkpoint_every=10),
 }
+
+
+NORMALIZATION_SAMPLES = 2_000
+"""Transitions per task that fix the encoder's input statistics (normalized_delta), at the first
+gradient step: the warm-up data."""
 
 
 def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
@@ -271,7 +284,8 @@ def main(cfg: Config) -> dict:
                          ray_address=cfg.ray_address)
 
     # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
-    recognizer_store = (AdaptationContexts(n, 8 * cfg.adaptation_contexts_per_task)
+    keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None
+    recognizer_store = (AdaptationContexts(n, keep)
                         if cfg.recognizer_contexts == "adaptation" else None)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
@@ -312,6 +326,8 @@ def main(cfg: Config) -> dict:
         if frames >= cfg.warmup_frames and buffers.ready(1):
             owed += cfg.updates_per_round * got / frames_per_round  # the preset's update ratio
             with timer("update"):
+                if cfg.encoder_inputs == "normalized_delta" and not agent.encoder.normalization_fitted:
+                    agent.encoder.fit_normalization(buffers.transitions(NORMALIZATION_SAMPLES))
                 for _ in range(int(owed)):
                     batch, context = buffers.sample()
                     extra = {}

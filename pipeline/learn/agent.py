@@ -20,6 +20,8 @@ class AgentConfig:
     latent_dim: int = 5
     """Size of the task latent z (the paper does not give it; PEARL uses 5)."""
     encoder_hidden: tuple[int, ...] = (200, 200, 200)
+    encoder_inputs: str = "raw"
+    """raw or normalized_delta (modules/context_encoder.py ``ENCODER_INPUTS``)."""
     recognizer_hidden: tuple[int, ...] = (200, 200, 200)
     actor_hidden: tuple[int, ...] = (300, 300, 300)
     critic_hidden: tuple[int, ...] = (300, 300, 300)
@@ -38,7 +40,9 @@ class Agent(nn.Module):
         self.actor = make_actor(obs_dim, z, action_dim, config.residual_bound, config.actor_hidden)
         self.qvalue = make_qvalue(obs_dim, action_dim, z, config.critic_hidden)
         self.value = make_value(obs_dim, z, config.critic_hidden)
-        self.encoder = ContextEncoder(transition_dim(obs_dim, action_dim), z, config.encoder_hidden)
+        delta = config.encoder_inputs == "normalized_delta"
+        self.encoder = ContextEncoder(transition_dim(obs_dim, action_dim), z, config.encoder_hidden,
+                                      state_dim=obs_dim if delta else None)
         self.recognizer = Recognizer(z, config.recognizer_hidden)
 
     def deterministic_actor(self) -> DeterministicActor:

@@ -66,6 +66,10 @@ class TaskBuffers:
         """A context batch per task [tasks, C, transition_dim], for z."""
         return torch.stack([c.sample()[keys.CONTEXT] for c in self.context])
 
+    def transitions(self, per_task: int) -> torch.Tensor:
+        """Up to ``per_task`` transitions of every task's replay buffer [N, transition_dim]."""
+        return torch.cat([b.sample(min(per_task, len(b)))[keys.CONTEXT] for b in self.replay if len(b)])
+
     def state_dict(self) -> dict:
         """Only the filled part of each storage and its writer's state. ``ReplayBuffer.state_dict``
         would do the job but holds the whole preallocated capacity (4 GB for four 1e6 buffers),

@@ -43,6 +43,7 @@ NUMERIC_RULES: dict[str, tuple] = {
     "num_workers": POSITIVE, "num_critics": POSITIVE, "critic_subset": POSITIVE,
     "diagnose_every": NON_NEGATIVE, "diagnose_contexts": (2, True, None, False),
     "adaptation_contexts_every": POSITIVE, "adaptation_contexts_per_task": POSITIVE,
+    "adaptation_contexts_keep": NON_NEGATIVE,
     # recipes/decision_transformer.py
     "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
     "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,
@@ -109,6 +110,7 @@ def check_choices(cfg, choices: dict[str, tuple[str, ...]]) -> None:
 def validate_config(cfg) -> None:
     """``ConfigError`` with one line for the first bad field of a recipe's config."""
     # Imported here: evaluation and rollouts read configs without loading the loss modules.
+    from modules.context_encoder import ENCODER_INPUTS
     from pipeline.envs.stack import RESIDUALS
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
@@ -119,6 +121,7 @@ def validate_config(cfg) -> None:
     check_choices(cfg, {"task_sampling": ("per_robot", "random"),
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
+                        "encoder_inputs": ENCODER_INPUTS,
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)
