@@ -62,6 +62,34 @@ def test_latent_is_permutation_invariant():
     assert not torch.allclose(loc, loc_o)
 
 
+def test_normalized_delta_inputs_append_the_state_change_and_standardize_it():
+    torch.manual_seed(0)
+    enc = ContextEncoder(transition_dim(), Z, hidden=(16,), state_dim=OBS)
+    context = torch.randn(400, transition_dim()) * torch.linspace(0.1, 30.0, transition_dim())
+    context[:, 3] = 2.0  # a feature that never varies
+    raw = enc.features(context)
+    assert raw.shape == (400, transition_dim() + OBS)  # identity until fitted
+    assert torch.allclose(raw[:, -OBS:], context[:, -OBS:] - context[:, :OBS])
+    assert not bool(enc.normalization_fitted)
+    enc.fit_normalization(context)
+    features = enc.features(context)
+    assert bool(enc.normalization_fitted) and float(enc.input_scale[3]) == 1.0
+    assert features.mean(0).abs().max() < 1e-4
+    spread = features.std(0)
+    assert torch.allclose(spread[:3], torch.ones(3), atol=1e-3) and float(spread[3]) == 0.0
+    assert torch.allclose(spread[-OBS:], torch.ones(OBS), atol=1e-3)  # s' - s too
+    twin = ContextEncoder(transition_dim(), Z, hidden=(16,), state_dim=OBS)
+    twin.load_state_dict(enc.state_dict())  # the statistics travel with the weights
+    assert torch.equal(twin(context[None])[0], enc(context[None])[0])
+
+
+def test_raw_inputs_have_no_statistics_to_fit():
+    enc = ContextEncoder(transition_dim(), Z, hidden=(16,))
+    assert "input_shift" not in enc.state_dict()
+    with pytest.raises(ValueError, match="normalized_delta"):
+        enc.fit_normalization(torch.randn(10, transition_dim()))
+
+
 def test_product_of_gaussians_closed_form():
     loc = torch.tensor([[[1.0], [3.0]]])
     var = torch.tensor([[[1.0], [3.0]]])

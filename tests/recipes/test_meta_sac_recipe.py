@@ -59,6 +59,24 @@ def test_smoke_run_writes_results_plots_and_checkpoint(smoke_run):
         assert name in header
 
 
+def test_normalized_delta_inputs_are_fitted_from_the_warm_up_data_once(micro_runs, monkeypatch):
+    from modules.context_encoder import ContextEncoder
+
+    fits = []
+    real = ContextEncoder.fit_normalization
+
+    def counting(self, transitions):
+        fits.append(transitions.shape)
+        return real(self, transitions)
+
+    monkeypatch.setattr(ContextEncoder, "fit_normalization", counting)
+    run = micro_runs.get("meta_sac", "--encoder-inputs", "normalized_delta")
+    encoder = torch.load(Path(run["run_dir"]) / "checkpoints" / "last.pt", weights_only=False)["agent"]
+    assert bool(encoder["encoder.normalization_fitted"]) and len(fits) == 1  # at the first update only
+    assert fits[0][0] <= 160 and not torch.equal(encoder["encoder.input_scale"],
+                                                     torch.ones_like(encoder["encoder.input_scale"]))
+
+
 def test_resume_continues_the_counters_and_a_seed_repeats_its_losses(smoke_run, tmp_path):
     part = _micro(tmp_path, "part", "--total-frames", "80")  # an interrupted run: half the rounds
     assert part["rounds"] == 1

@@ -21,10 +21,34 @@ def test_the_store_keeps_the_newest_contexts_of_each_task_and_labels_them():
     store.add(0, torch.arange(4.0)[:, None, None].expand(4, 5, 2), "FL")  # contexts 0..3 of task 0
     assert len(store) == 3 and [float(c[0, 0]) for c in store.contexts[0]] == [1.0, 2.0, 3.0]
     contexts, legs = store.sample(6, generator=torch.Generator().manual_seed(0))
-    assert contexts.shape == (6, 5, 2) and legs.tolist() == [0] * 6  # task 1 has none yet: left out
+    assert contexts.shape[0] == 6 and 3 <= contexts.shape[1] <= 5 and contexts.shape[2] == 2
+    assert legs.tolist() == [0] * 6  # task 1 has none yet: left out
     store.add(1, torch.full((2, 5, 2), 9.0), "HR")
     contexts, legs = store.sample(2)
     assert legs.tolist() == [0, 0, 3, 3] and (contexts[2:] == 9.0).all()
+
+
+def test_the_store_keeps_every_collection_without_a_capacity():
+    store = AdaptationContexts(num_tasks=1)
+    for k in range(5):
+        store.add(0, torch.full((4, 6, 3), float(k)), "FR")
+    assert len(store) == 20 and sorted({float(c[0, 0]) for c in store.contexts[0]}) == [0, 1, 2, 3, 4]
+
+
+def test_each_sampled_context_is_a_subset_of_one_stored_context_without_repeats():
+    store = AdaptationContexts(num_tasks=2)
+    steps = torch.arange(10.0)[:, None]  # row t of a context holds t, its context's id apart
+    store.add(0, torch.stack([torch.cat([steps, torch.full_like(steps, c)], 1) for c in range(3)]), "FL")
+    store.add(1, torch.stack([torch.cat([steps, torch.full_like(steps, 10 + c)], 1) for c in range(3)]), "HL")
+    sizes = set()
+    for seed in range(20):
+        contexts, legs = store.sample(4, generator=torch.Generator().manual_seed(seed))
+        sizes.add(contexts.shape[1])
+        for context, leg in zip(contexts, legs.tolist()):
+            assert context[:, 1].unique().numel() == 1  # one stored context per sample
+            assert (context[:, 1] >= 10).all() == (leg == 2)  # with its own task's label
+            assert context[:, 0].unique().numel() == context.shape[0]  # no row drawn twice
+    assert min(sizes) >= 5 and max(sizes) <= 10 and len(sizes) > 2  # between half and all rows
 
 
 def test_the_recognizer_reads_the_adaptation_contexts_and_trains_the_encoder_through_them():
