@@ -290,6 +290,8 @@ def main(cfg: Config) -> dict:
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
+    if recognizer_store is not None:
+        parts["recognizer_contexts"] = recognizer_store
     frames, rounds, updates = (restore(state, parts, faults=source.curriculum, log=log, timer=timer)
                                if state is not None else (0, 0, 0))
 

@@ -183,6 +183,17 @@ def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), pr
     return out
 
 
+def switch_recovery(rows: dict) -> dict:
+    """How much of the oracle's reference-leg switch gain the recognizer's switch keeps, from one
+    split's ``z_ablations`` rows: gains in MELV over never switching, and their ratio (None when
+    the oracle gains nothing: then there is nothing to recover)."""
+    never = rows["z=inferred,leg=never"]["MELV"]
+    oracle = rows["z=inferred,leg=oracle"]["MELV"] - never
+    recognizer = rows["z=inferred,leg=recognizer"]["MELV"] - never
+    return {"oracle_gain": oracle, "recognizer_gain": recognizer,
+            "recovered": recognizer / oracle if oracle > 0 else None}
+
+
 def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True,
              show_progress: bool = False) -> dict:
     """Every diagnostic of a context-using run on its training tasks (and, on the diagonal
@@ -216,6 +227,7 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
         if fl_tasks:
             out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds,
                                                        progress=bar)
+        out["switch"] = {split: switch_recovery(rows) for split, rows in out["ablations"].items()}
     bar.close()
     return out
 
@@ -231,6 +243,9 @@ def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:
     out.update({f"diag/kl_dim{d}": v for d, v in enumerate(diagnostics["kl_per_dim"])})
     for split, rows in diagnostics.get("ablations", {}).items():
         out.update({f"diag/ablation/{split}/{mode}/MELV": v["MELV"] for mode, v in rows.items()})
+    for split, switch in diagnostics.get("switch", {}).items():
+        if switch["recovered"] is not None:
+            out[f"diag/switch_recovered/{split}"] = switch["recovered"]
     return out
 
 
@@ -251,4 +266,9 @@ def format_diagnostics(diagnostics: dict) -> str:
     for split, rows in diagnostics.get("ablations", {}).items():
         lines.append(f"  z ablations, {split} (MELV / MERP): "
                      + "; ".join(f"{mode} {v['MELV']:.3f} / {v['MERP']:.3f}" for mode, v in rows.items()))
+    for split, switch in diagnostics.get("switch", {}).items():
+        kept = "-" if switch["recovered"] is None else f"{switch['recovered']:.0%}"
+        lines.append(f"  reference-leg switch, {split}: MELV gain over no switch, oracle "
+                     f"{switch['oracle_gain']:+.3f}, recognizer {switch['recognizer_gain']:+.3f} "
+                     f"({kept} kept)")
     return "\n".join(lines)

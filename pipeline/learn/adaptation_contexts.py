@@ -38,6 +38,14 @@ class AdaptationContexts:
     def __len__(self) -> int:
         return sum(len(c) for c in self.contexts)
 
+    def state_dict(self) -> dict:
+        """For checkpoints: a resumed run trains on the contexts it had collected."""
+        return {"contexts": [torch.stack(c) if c else None for c in self.contexts], "legs": list(self.legs)}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.contexts = [list(c) if c is not None else [] for c in state["contexts"]]
+        self.legs = list(state["legs"])
+
     def sample(self, per_task: int,
                generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """``per_task`` contexts of every task that has some: ([N, n, D], legs [N]), each of ``n``

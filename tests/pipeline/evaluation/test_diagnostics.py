@@ -17,6 +17,7 @@ from pipeline.evaluation.diagnostics import (
     other_task_donors,
     probe_accuracy,
     recognizer_report,
+    switch_recovery,
 )
 from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.agent import Agent, AgentConfig
@@ -41,6 +42,17 @@ def test_recognizer_report_counts_each_leg_apart():
     predicted = np.array(["FL", "FL", "FL", "HL", "FR", "FR", "FR", "FR"])
     report = recognizer_report(true, predicted)
     assert report == {"accuracy": 7 / 8, "per_leg": {"FL": 0.75, "FR": 1.0}, "contexts": 8}
+
+
+def test_switch_recovery_is_the_recognizers_share_of_the_oracles_gain():
+    def rows(recognizer, oracle, never):
+        return {f"z=inferred,leg={k}": {"MELV": v} for k, v in
+                (("recognizer", recognizer), ("oracle", oracle), ("never", never))}
+
+    got = switch_recovery(rows(0.55, 0.60, 0.40))
+    assert got["oracle_gain"] == pytest.approx(0.20) and got["recovered"] == pytest.approx(0.75)
+    assert switch_recovery(rows(0.60, 0.60, 0.40))["recovered"] == pytest.approx(1.0)
+    assert switch_recovery(rows(0.50, 0.45, 0.50))["recovered"] is None  # the oracle gains nothing
 
 
 def test_kl_per_dim_is_zero_at_the_prior_and_grows_with_the_mean():
@@ -130,7 +142,9 @@ def test_diagnose_on_a_smoke_checkpoint_writes_every_diagnostic(micro_runs, tmp_
     assert modes == {"z=inferred,leg=recognizer", "z=zero,leg=recognizer", "z=other_task,leg=recognizer",
                      "z=inferred,leg=oracle", "z=inferred,leg=never"}
     assert all(row["episodes"] == 8 for row in result["ablations"]["train"].values())  # 4 tasks x 2 cases
-    assert "recognizer" in capsys.readouterr().out
+    assert set(result["switch"]) == {"train"}
+    out = capsys.readouterr().out
+    assert "recognizer" in out and "reference-leg switch, train" in out
 
 
 def test_diagnose_refuses_a_checkpoint_without_selection_module(micro_runs, tmp_path, capsys):

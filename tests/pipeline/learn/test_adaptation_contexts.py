@@ -35,6 +35,16 @@ def test_the_store_keeps_every_collection_without_a_capacity():
     assert len(store) == 20 and sorted({float(c[0, 0]) for c in store.contexts[0]}) == [0, 1, 2, 3, 4]
 
 
+def test_the_store_round_trips_through_its_state_dict():
+    store = AdaptationContexts(num_tasks=3, capacity=5)
+    store.add(0, torch.randn(2, 4, 3), "FR")
+    store.add(2, torch.randn(3, 4, 3), "HR")
+    copy = AdaptationContexts(num_tasks=3, capacity=5)
+    copy.load_state_dict(store.state_dict())
+    assert len(copy) == 5 and copy.legs == store.legs and copy.contexts[1] == []
+    assert all(torch.equal(a, b) for a, b in zip(copy.contexts[2], store.contexts[2]))
+
+
 def test_each_sampled_context_is_a_subset_of_one_stored_context_without_repeats():
     store = AdaptationContexts(num_tasks=2)
     steps = torch.arange(10.0)[:, None]  # row t of a context holds t, its context's id apart
