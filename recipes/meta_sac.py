@@ -163,8 +163,9 @@ class Config:
     """Rounds between checkpoints (and at the end)."""
     recognizer_contexts: str = "buffer"
     """What eq. (17)'s cross-entropy reads: buffer (the z of each task's context batch from C_i,
-    the critic's) or adaptation (fresh contexts collected as Algorithm 2 collects them: from
-    standing, z = 0, the mean action, reference leg FL; pipeline/learn/adaptation_contexts.py)."""
+    the critic's), adaptation (fresh contexts collected as Algorithm 2 collects them: from
+    standing, z = 0, the mean action, reference leg FL; pipeline/learn/adaptation_contexts.py) or
+    both (each gradient step's cross-entropy over the tasks' z and the adaptation contexts' z)."""
     adaptation_contexts_every: int = 10
     """recognizer_contexts adaptation: rounds between two collections of fresh contexts."""
     adaptation_contexts_per_task: int = 4
@@ -286,7 +287,7 @@ def main(cfg: Config) -> dict:
     # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
     keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None
     recognizer_store = (AdaptationContexts(n, keep)
-                        if cfg.recognizer_contexts == "adaptation" else None)
+                        if cfg.recognizer_contexts in ("adaptation", "both") else None)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
@@ -336,6 +337,7 @@ def main(cfg: Config) -> dict:
                     if recognizer_store is not None and len(recognizer_store):
                         extra["recognizer_context"], extra["recognizer_legs"] = recognizer_store.sample(
                             cfg.adaptation_contexts_per_task)
+                        extra["recognizer_with_tasks"] = cfg.recognizer_contexts == "both"
                     losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates, **extra)
                     updates += 1
             owed -= int(owed)

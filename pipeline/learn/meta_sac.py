@@ -161,10 +161,12 @@ class MetaSACLoss(nn.Module):
 
     def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor,
                 recognizer_context: torch.Tensor | None = None,
-                recognizer_legs: torch.Tensor | None = None) -> TensorDict:
+                recognizer_legs: torch.Tensor | None = None,
+                recognizer_with_tasks: bool = False) -> TensorDict:
         """``recognizer_context`` [N, C, D] with its labels ``recognizer_legs`` [N]: eq. (17)'s
         cross-entropy reads their z instead of the tasks' (the recipes' ``recognizer_contexts
-        adaptation``: contexts collected as Algorithm 2 collects them)."""
+        adaptation``: contexts collected as Algorithm 2 collects them), or beside the tasks' with
+        ``recognizer_with_tasks`` (``recognizer_contexts both``)."""
         tasks, size = batch.shape[:2]
         if self.use_context:
             loc, var = self.infer(context)
@@ -189,7 +191,10 @@ class MetaSACLoss(nn.Module):
         if recognizer_context is not None and self.use_context:
             r_loc, r_var = self.infer(recognizer_context)
             z_recog = r_loc + r_var.sqrt() * torch.randn_like(r_loc)
-            legs = recognizer_legs
+            if recognizer_with_tasks:
+                z_recog, legs = torch.cat([z, z_recog]), torch.cat([legs, recognizer_legs])
+            else:
+                legs = recognizer_legs
         else:
             z_recog = z
         logits = self.recognizer(z_recog if self.recognizer_trains_encoder else z_recog.detach())

@@ -18,7 +18,7 @@ TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
 """forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
 K stuck joints (``pipeline.world.faults.combo_splits``)."""
 LOGGERS = ("wandb", "csv", "none")
-RECOGNIZER_CONTEXTS = ("buffer", "adaptation")
+RECOGNIZER_CONTEXTS = ("buffer", "adaptation", "both")
 """What eq. (17) reads: the critic's context batch, or contexts collected as Algorithm 2 does."""
 
 
@@ -138,9 +138,11 @@ def validate_config(cfg) -> None:
     if recognizer_contexts not in RECOGNIZER_CONTEXTS:
         raise ConfigError(f"unknown recognizer_contexts {recognizer_contexts!r}; valid choices: "
                           f"{', '.join(RECOGNIZER_CONTEXTS)}")
-    if recognizer_contexts == "adaptation" and (not cfg.use_context or cfg.task_sampling != "per_robot"):
-        raise ConfigError("recognizer_contexts adaptation needs the selection module and a robot per task; "
-                          "valid: --use-context --task-sampling per_robot, or --recognizer-contexts buffer")
+    collected = recognizer_contexts in ("adaptation", "both")
+    if collected and (not cfg.use_context or cfg.task_sampling != "per_robot"):
+        raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs the selection module and a robot "
+                          "per task; valid: --use-context --task-sampling per_robot, or "
+                          "--recognizer-contexts buffer")
     workers = getattr(cfg, "collector", "sync") != "sync"
     if workers and prior_fl:
         raise ConfigError("prior_reference FL switches the RAG's leg from this process; valid: "
