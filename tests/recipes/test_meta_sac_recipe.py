@@ -75,6 +75,10 @@ def test_normalized_delta_inputs_are_fitted_from_the_warm_up_data_once(micro_run
     assert bool(encoder["encoder.normalization_fitted"]) and len(fits) == 1  # at the first update only
     assert fits[0][0] <= 160 and not torch.equal(encoder["encoder.input_scale"],
                                                      torch.ones_like(encoder["encoder.input_scale"]))
+    from pipeline.deployment.export import PARITY_TOL, export
+
+    config = export(str(Path(run["run_dir"]) / "checkpoints" / "last.pt"), str(Path(run["run_dir"]) / "onnx"))
+    assert config["parity_max_abs_diff"]["encoder"] < PARITY_TOL  # the statistics are in the graph
 
 
 def test_resume_continues_the_counters_and_a_seed_repeats_its_losses(smoke_run, tmp_path):

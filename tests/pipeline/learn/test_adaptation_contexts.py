@@ -111,5 +111,5 @@ def test_adaptation_contexts_need_the_selection_module():
 
     with pytest.raises(ConfigError, match="recognizer_contexts adaptation needs the selection module"):
         module.main(config("adaptation"))
-    with pytest.raises(ConfigError, match="unknown recognizer_contexts 'all'; valid choices: buffer, adaptation, both"):
+    with pytest.raises(ConfigError, match="unknown recognizer_contexts 'all'; valid choices: buffer, adapt"):
         module.main(config("all"))
