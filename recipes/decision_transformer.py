@@ -38,8 +38,9 @@ from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoin
 from pipeline.learn.collection import COLLECTORS  # noqa: E402
 from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
-from pipeline.learn.validation import LOGGERS, check_choices, check_numbers, training_tasks  # noqa: E402
+from pipeline.learn.runspec import RunSpec  # noqa: E402
+from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
+from pipeline.learn.validation import LOGGERS, check_choices, check_numbers  # noqa: E402
 from pipeline.world import keys  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402

@@ -43,8 +43,9 @@ from pipeline.learn.mbrl.runs import (  # noqa: E402
     windows,
 )
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
-from pipeline.learn.validation import LOGGERS, ConfigError, check_choices, check_numbers, training_tasks  # noqa: E402
+from pipeline.learn.runspec import RunSpec  # noqa: E402
+from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
+from pipeline.learn.validation import LOGGERS, ConfigError, check_choices, check_numbers  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.faults import level_for_progress, make_fault, sample_angle, task_joints  # noqa: E402

@@ -42,9 +42,10 @@ from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint,
 from pipeline.learn.collection import make_rounds, round_stats  # noqa: E402
 from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
+from pipeline.learn.runspec import RunSpec  # noqa: E402
+from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
-from pipeline.learn.validation import training_tasks, validate_config  # noqa: E402
+from pipeline.learn.validation import validate_config  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402

@@ -20,7 +20,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
-from pipeline.learn.runspec import RunSpec, task_splits  # noqa: E402
+from pipeline.learn.runspec import RunSpec  # noqa: E402
+from pipeline.learn.tasks import task_splits  # noqa: E402
 from pipeline.learn.validation import validate_config  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402
 

@@ -11,24 +11,11 @@ from dataclasses import dataclass, fields
 
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.checkpoint import load_checkpoint
-from pipeline.learn.validation import TASK_SETS, ConfigError
+from pipeline.learn.tasks import task_splits
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN, combo_splits
 from pipeline.world.robots import make_robot
 from pipeline.world.sim import SimConfig
-
-
-def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:
-    """Forward: train on the FL/FR hips and knees, test on HL/HR. Diagonal: all 12 joints.
-    stuckK: K stuck joints per task, 8 drawn combinations to train on and 8 held out."""
-    if experiment == "forward":
-        return {"train": FORWARD_TRAIN, "test": FORWARD_TEST}
-    if experiment == "diagonal":
-        return {"train": DIAGONAL_TASKS}
-    if experiment in TASK_SETS and experiment.startswith("stuck"):
-        return combo_splits(int(experiment[len("stuck"):]))
-    raise ConfigError(f"unknown experiment {experiment!r}; valid choices: {', '.join(TASK_SETS)}")
 
 
 @dataclass(frozen=True)

@@ -11,19 +11,15 @@ import dataclasses
 import math
 from typing import get_args, get_origin, get_type_hints
 
-from pipeline.world.errors import BadInput
+from pipeline.learn.tasks import TASK_SETS, training_tasks
+from pipeline.world.errors import ConfigError
 from pipeline.world.robots import make_robot
 
-TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
 """forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
 K stuck joints (``pipeline.world.faults.combo_splits``)."""
 LOGGERS = ("wandb", "csv", "none")
 RECOGNIZER_CONTEXTS = ("buffer", "adaptation", "both")
 """What eq. (17) reads: the critic's context batch, or contexts collected as Algorithm 2 does."""
-
-
-class ConfigError(BadInput):
-    """A recipe config field has a value outside its valid range or choices."""
 
 
 # (low, low_inclusive, high, high_inclusive); None: unbounded on that side.
@@ -157,23 +153,6 @@ def validate_config(cfg) -> None:
                               "valid num-workers: "
                               + ", ".join(str(k) for k in range(1, robots + 1) if robots % k == 0))
     make_robot(cfg.robot, cfg.urdf)
-
-
-def training_tasks(experiment: str, train_tasks: str) -> list[str]:
-    """The tasks a run trains on: the experiment's training tasks (``train``), all its tasks
-    (``all``), or one of them by name (a per-task expert, e.g. the DT's); ``ConfigError`` else."""
-    from pipeline.learn.runspec import task_splits
-
-    splits = task_splits(experiment)
-    every = [t for split in splits.values() for t in split]
-    if train_tasks == "train":
-        return list(splits["train"])
-    if train_tasks == "all":
-        return every
-    if train_tasks in every:
-        return [train_tasks]
-    raise ConfigError(f"unknown train_tasks {train_tasks!r}; valid choices: train, all, or one task of "
-                      f"experiment {experiment}: {', '.join(every)}")
 
 
 def _robots(cfg) -> int:

@@ -15,3 +15,7 @@ class RunFailure(BadInput):
     reported the same way, one line, but with exit code 1."""
 
     exit_code = 1
+
+
+class ConfigError(BadInput):
+    """A recipe config field has a value outside its valid range or choices."""

@@ -114,7 +114,7 @@ class _Built(Exception):
 def test_redq_on_the_training_tasks_never_samples_a_test_task(monkeypatch, tmp_path):
     """The env the recipe builds gets the 4 training tasks only, and its resets draw from them."""
     from pipeline.envs.stack import env_for_share
-    from pipeline.learn.runspec import task_splits
+    from pipeline.learn.tasks import task_splits
 
     seen = {}
 
