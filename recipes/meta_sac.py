@@ -391,7 +391,8 @@ def main(cfg: Config) -> dict:
 
 def cli(config_class: type = Config) -> None:
     """``python recipes/<name>.py ...``: bad input gets one line and exit 2."""
-    run_recipe(main, config_class, PRESETS, __doc__)
+    # The variants reuse this cli: each --help shows the docstring of the file its Config is in.
+    run_recipe(main, config_class, PRESETS, sys.modules[config_class.__module__].__doc__ or __doc__)
 
 
 if __name__ == "__main__":

@@ -78,6 +78,14 @@ def test_variant_smoke_run_reports_its_method_on_every_task(runs, name):
     assert runs[name]["updates"] > 0
 
 
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_each_variants_help_describes_its_own_method(name, monkeypatch, capsys):
+    module = _variant(name)
+    code, out, _ = run_cli(lambda: module.cli(module.Config), ["--help"], monkeypatch, capsys)
+    assert code == 0 and VARIANTS[name] in out.split("options:")[0]
+    assert "meta-SAC with a context encoder, recognizer and online" not in out
+
+
 def test_variants_differ_in_what_they_claim():
     configs = {n: dataclasses.asdict(meta.parse(["--preset", "smoke"], _variant(n).Config)) for n in VARIANTS}
     assert configs["full_sac"]["train_tasks"] == "all" and configs["part_sac"]["train_tasks"] == "train"
