@@ -98,6 +98,45 @@ def fit_and_score(data, per_task=None, kl=0.0, standardize=False, delta=False, s
             "kl_per_dim": [round(v, 2) for v in kl_dims], "seconds": round(time.time() - started)}
 
 
+def recognizer_on_frozen_encoder(data, checkpoint: str, *, start: str = "fresh", steps: int = 1500,
+                                 batch: int = 64, subset=(25, 50), seed: int = 0, lr: float = 3e-4) -> dict:
+    """Eq. (17) as the paper words it: the recognizer trained on the z of an encoder "which has
+    been previously trained" (the checkpoint's, frozen), on the fit contexts; ``start`` fresh
+    (a new recognizer) or trained (the checkpoint's own, trained on). Scored on the test set."""
+    from pipeline.learn.runspec import agent_from_checkpoint
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    agent, _, _ = agent_from_checkpoint(checkpoint)
+    encoder = agent.encoder.requires_grad_(False)
+    rec = Recognizer(agent.config.latent_dim, agent.config.recognizer_hidden)
+    if start == "trained":
+        rec.load_state_dict(agent.recognizer.state_dict())
+    x, tx = (torch.tensor(data[f"{s}_context"]).float() for s in ("fit", "test"))
+    y, ty = (torch.tensor([LEGS.index(leg) for leg in data[f"{s}_true_leg"]]) for s in ("fit", "test"))
+    with torch.no_grad():
+        before = (agent.recognizer(encoder(tx)[0]).argmax(-1) == ty).float().mean().item()
+    opt = torch.optim.Adam(rec.parameters(), lr=lr)
+    started = time.time()
+    for _ in range(steps):
+        b = torch.tensor(rng.integers(0, len(y), batch))
+        n = int(rng.integers(subset[0], subset[1] + 1))
+        cols = torch.tensor(np.stack([rng.permutation(x.shape[1])[:n] for _ in range(batch)]))
+        loc, var = encoder(torch.gather(x[b], 1, cols[..., None].expand(-1, -1, x.shape[-1])))
+        loss = torch.nn.functional.cross_entropy(rec(loc + var.sqrt() * torch.randn_like(loc)), y[b])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    with torch.no_grad():
+        pred = rec(encoder(tx)[0]).argmax(-1)
+    return {"frozen_encoder": checkpoint, "start": start, "steps": steps,
+            "checkpoint_recognizer": round(before, 3),
+            "test_acc": round((pred == ty).float().mean().item(), 3),
+            "per_leg": {leg: round((pred[ty == k] == k).float().mean().item(), 3)
+                        for k, leg in enumerate(LEGS)},
+            "seconds": round(time.time() - started)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -109,6 +148,10 @@ def main() -> None:
     t = sub.add_parser("train")
     t.add_argument("--contexts", required=True)
     t.add_argument("settings", help="a JSON list of fit_and_score keyword sets")
+    r = sub.add_parser("recognizer", help="a recognizer on a checkpoint's frozen encoder")
+    r.add_argument("--contexts", required=True)
+    r.add_argument("--checkpoint", required=True)
+    r.add_argument("settings", help="a JSON list of recognizer_on_frozen_encoder keyword sets")
     args = parser.parse_args()
     if args.command == "collect":
         collect(args)
@@ -116,7 +159,10 @@ def main() -> None:
     torch.set_num_threads(2)
     data = dict(np.load(args.contexts))
     for setting in json.loads(args.settings):
-        print(json.dumps(fit_and_score(data, **setting)), flush=True)
+        if args.command == "recognizer":
+            print(json.dumps(recognizer_on_frozen_encoder(data, args.checkpoint, **setting)), flush=True)
+        else:
+            print(json.dumps(fit_and_score(data, **setting)), flush=True)
 
 
 if __name__ == "__main__":
