@@ -58,12 +58,14 @@ class ContextEncoder(nn.Module):
         self.net = MLP(in_features=features, out_features=2 * latent_dim, num_cells=list(hidden),
                        activation_class=nn.ReLU)
 
+    def _with_delta(self, context: torch.Tensor) -> torch.Tensor:
+        d = self.state_dim
+        return torch.cat([context, context[..., -d:] - context[..., :d]], -1)  # layout (s, a, r, s')
+
     def features(self, context: torch.Tensor) -> torch.Tensor:
         if self.state_dim is None:
             return context
-        d = self.state_dim
-        delta = context[..., -d:] - context[..., :d]  # s' - s: the layout is (s, a, r, s')
-        return (torch.cat([context, delta], -1) - self.input_shift) / self.input_scale
+        return (self._with_delta(context) - self.input_shift) / self.input_scale
 
     @torch.no_grad()
     def fit_normalization(self, transitions: torch.Tensor) -> None:
@@ -71,8 +73,7 @@ class ContextEncoder(nn.Module):
         warm-up); a feature that never varies keeps scale 1."""
         if self.state_dim is None:
             raise ValueError("fit_normalization needs the normalized_delta inputs (state_dim)")
-        d = self.state_dim
-        raw = torch.cat([transitions, transitions[:, -d:] - transitions[:, :d]], -1)
+        raw = self._with_delta(transitions)
         std = raw.std(0)
         self.input_shift.copy_(raw.mean(0))
         self.input_scale.copy_(torch.where(std > 1e-6, std, torch.ones_like(std)))

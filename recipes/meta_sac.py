@@ -45,7 +45,7 @@ from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
-from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.learn.validation import COLLECTED_RECOGNIZER_CONTEXTS, validate_config  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
@@ -173,7 +173,7 @@ class Config:
     """recognizer_contexts adaptation: contexts per task per collection, and per task in each
     gradient step's cross-entropy."""
     adaptation_contexts_keep: int = 0
-    """recognizer_contexts adaptation: collections the store keeps per task, newest first; 0
+    """recognizer_contexts adaptation or both: collections the store keeps per task, newest first; 0
     keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
     results/encoder/README.md)."""
     diagnose_every: int = 100
@@ -288,7 +288,7 @@ def main(cfg: Config) -> dict:
     # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
     keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None
     recognizer_store = (AdaptationContexts(n, keep)
-                        if cfg.recognizer_contexts in ("adaptation", "both") else None)
+                        if cfg.recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS else None)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}

@@ -10,6 +10,8 @@ from pipeline.world.errors import ConfigError
 from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN, combo_splits
 
 TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
+"""forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
+K stuck joints (``pipeline.world.faults.combo_splits``)."""
 
 
 def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:

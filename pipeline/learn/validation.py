@@ -15,11 +15,11 @@ from pipeline.learn.tasks import TASK_SETS, training_tasks
 from pipeline.world.errors import ConfigError
 from pipeline.world.robots import make_robot
 
-"""forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
-K stuck joints (``pipeline.world.faults.combo_splits``)."""
 LOGGERS = ("wandb", "csv", "none")
 RECOGNIZER_CONTEXTS = ("buffer", "adaptation", "both")
-"""What eq. (17) reads: the critic's context batch, or contexts collected as Algorithm 2 does."""
+"""What eq. (17) reads: the critic's context batch, contexts collected as Algorithm 2 does, or both."""
+COLLECTED_RECOGNIZER_CONTEXTS = ("adaptation", "both")
+"""The choices for which a run collects Algorithm-2 contexts (``AdaptationContexts``)."""
 
 
 # (low, low_inclusive, high, high_inclusive); None: unbounded on that side.
@@ -134,7 +134,7 @@ def validate_config(cfg) -> None:
     if recognizer_contexts not in RECOGNIZER_CONTEXTS:
         raise ConfigError(f"unknown recognizer_contexts {recognizer_contexts!r}; valid choices: "
                           f"{', '.join(RECOGNIZER_CONTEXTS)}")
-    collected = recognizer_contexts in ("adaptation", "both")
+    collected = recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS
     if collected and (not cfg.use_context or cfg.task_sampling != "per_robot"):
         raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs the selection module and a robot "
                           "per task; valid: --use-context --task-sampling per_robot, or "

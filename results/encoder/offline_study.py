@@ -54,6 +54,15 @@ def collect(args) -> None:
     np.savez_compressed(args.out, **data)
 
 
+def subset_batch(x: torch.Tensor, rng, batch: int, subset) -> tuple[torch.Tensor, torch.Tensor]:
+    """``batch`` contexts drawn from ``x`` [N, steps, D], each cut to one random ``n`` of its
+    transitions (n in ``subset``, the same for the batch); returns (contexts, their indices)."""
+    b = torch.tensor(rng.integers(0, len(x), batch))
+    n = int(rng.integers(subset[0], subset[1] + 1))
+    cols = torch.tensor(np.stack([rng.permutation(x.shape[1])[:n] for _ in range(batch)]))
+    return torch.gather(x[b], 1, cols[..., None].expand(-1, -1, x.shape[-1])), b
+
+
 def fit_and_score(data, per_task=None, kl=0.0, standardize=False, delta=False, steps=2000, batch=64,
                   subset=(25, 50), seed=0, latent=5, lr=3e-4) -> dict:
     """Train on the fit contexts (``per_task`` of each task, all if None), score the test ones."""
@@ -76,10 +85,7 @@ def fit_and_score(data, per_task=None, kl=0.0, standardize=False, delta=False, s
     opt = torch.optim.Adam([*enc.parameters(), *rec.parameters()], lr=lr)
     started = time.time()
     for _ in range(steps):
-        b = torch.tensor(rng.integers(0, len(y), batch))
-        n = int(rng.integers(subset[0], subset[1] + 1))
-        cols = torch.tensor(np.stack([rng.permutation(x.shape[1])[:n] for _ in range(batch)]))
-        ctx = torch.gather(x[b], 1, cols[..., None].expand(-1, -1, x.shape[-1]))
+        ctx, b = subset_batch(x, rng, batch, subset)
         loc, var = enc((ctx - mu) / sd)
         z = loc + var.sqrt() * torch.randn_like(loc)
         loss = torch.nn.functional.cross_entropy(rec(z), y[b]) + kl * kl_to_standard_normal(loc, var).mean()
@@ -119,10 +125,8 @@ def recognizer_on_frozen_encoder(data, checkpoint: str, *, start: str = "fresh",
     opt = torch.optim.Adam(rec.parameters(), lr=lr)
     started = time.time()
     for _ in range(steps):
-        b = torch.tensor(rng.integers(0, len(y), batch))
-        n = int(rng.integers(subset[0], subset[1] + 1))
-        cols = torch.tensor(np.stack([rng.permutation(x.shape[1])[:n] for _ in range(batch)]))
-        loc, var = encoder(torch.gather(x[b], 1, cols[..., None].expand(-1, -1, x.shape[-1])))
+        ctx, b = subset_batch(x, rng, batch, subset)
+        loc, var = encoder(ctx)
         loss = torch.nn.functional.cross_entropy(rec(loc + var.sqrt() * torch.randn_like(loc)), y[b])
         opt.zero_grad()
         loss.backward()
