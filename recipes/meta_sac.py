@@ -127,8 +127,10 @@ class Config:
     critics have seen little data and a fast actor runs to the residual's bounds."""
     gamma: float = 0.99
     tau: float = 5e-3
-    kl_weight: float = 0.1
-    """beta of eq. (2)."""
+    kl_weight: float = 0.01
+    """beta of eq. (2) (the paper gives none; PEARL 0.1). With 0.1 the KL term left one live latent
+    dimension and the diagonal recognizer read 49-60 % of fresh contexts; with 0.01 (and the two
+    settings below) it read 1,199 of 1,200 (results/encoder/README.md)."""
     recognizer_trains_encoder: bool = True
     """Let eq. (17)'s cross-entropy train the encoder too (a deviation: the paper trains the
     recognizer on the encoder as the critic left it). With False, z stayed at the prior
@@ -141,10 +143,11 @@ class Config:
     fixed_alpha: bool = False
     latent_dim: int = 5
     encoder_hidden: tuple[int, ...] = (200, 200, 200)
-    encoder_inputs: str = "raw"
+    encoder_inputs: str = "normalized_delta"
     """What the context encoder reads per transition: raw ((s, a, r, s'), the paper's) or
     normalized_delta (also s' - s, every feature standardized with statistics fixed from the
-    warm-up data: modules/context_encoder.py)."""
+    warm-up data: modules/context_encoder.py). Raw joint velocities of tens of rad/s drowned a
+    stuck joint's near-zero change of angle (offline: 0.92 -> 1.00 test accuracy)."""
     recognizer_hidden: tuple[int, ...] = (200, 200, 200)
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (256, 256)
@@ -162,16 +165,20 @@ class Config:
     eval_seconds: float = 10.0
     checkpoint_every: int = 20
     """Rounds between checkpoints (and at the end)."""
-    recognizer_contexts: str = "buffer"
+    recognizer_contexts: str = "both"
     """What eq. (17)'s cross-entropy reads: buffer (the z of each task's context batch from C_i,
     the critic's), adaptation (fresh contexts collected as Algorithm 2 collects them: from
     standing, z = 0, the mean action, reference leg FL; pipeline/learn/adaptation_contexts.py) or
-    both (each gradient step's cross-entropy over the tasks' z and the adaptation contexts' z)."""
+    both (each gradient step's cross-entropy over the tasks' z and the adaptation contexts' z).
+    buffer trains the recognizer on contexts unlike those it reads at test time (diagonal: 485 of
+    1,200 misclassified); both read 1,199 of 1,200. Runs without a context have no recognizer and
+    ignore it."""
     adaptation_contexts_every: int = 10
-    """recognizer_contexts adaptation: rounds between two collections of fresh contexts."""
-    adaptation_contexts_per_task: int = 4
-    """recognizer_contexts adaptation: contexts per task per collection, and per task in each
-    gradient step's cross-entropy."""
+    """recognizer_contexts adaptation or both: rounds between two collections of fresh contexts."""
+    adaptation_contexts_per_task: int = 8
+    """recognizer_contexts adaptation or both: contexts per task per collection, and per task in
+    each gradient step's cross-entropy (offline, distinct contexts per task decided accuracy:
+    10 -> 0.80, 50 -> 1.00)."""
     adaptation_contexts_keep: int = 0
     """recognizer_contexts adaptation or both: collections the store keeps per task, newest first; 0
     keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
@@ -287,8 +294,8 @@ def main(cfg: Config) -> dict:
 
     # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
     keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None
-    recognizer_store = (AdaptationContexts(n, keep)
-                        if cfg.recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS else None)
+    collected = cfg.use_context and cfg.recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS
+    recognizer_store = AdaptationContexts(n, keep) if collected else None
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}

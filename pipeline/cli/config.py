@@ -43,7 +43,9 @@ def _optional_str(text: str) -> str | None:
 
 def _add_field(parser: argparse.ArgumentParser, name: str, hint, default, help_text: str) -> None:
     flag = "--" + name.replace("_", "-")
-    kwargs: dict = {"dest": name, "default": default, "help": help_text + f" (default: {default!r})"}
+    # argparse %-formats help strings: a docstring's "60 %" must reach it as "60 %%".
+    help_text = (help_text + f" (default: {default!r})").replace("%", "%%")
+    kwargs: dict = {"dest": name, "default": default, "help": help_text}
     origin, args = get_origin(hint), get_args(hint)
     if hint is bool:
         parser.add_argument(flag, action=argparse.BooleanOptionalAction, **kwargs)

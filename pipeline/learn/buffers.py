@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import LazyTensorStorage, ReplayBuffer
@@ -68,7 +70,9 @@ class TaskBuffers:
 
     def transitions(self, per_task: int) -> torch.Tensor:
         """Up to ``per_task`` transitions of every task's replay buffer [N, transition_dim]."""
-        return torch.cat([b.sample(min(per_task, len(b)))[keys.CONTEXT] for b in self.replay if len(b)])
+        with warnings.catch_warnings():  # another size than the constructor's is the point here
+            warnings.filterwarnings("ignore", message="Got conflicting batch_sizes")
+            return torch.cat([b.sample(min(per_task, len(b)))[keys.CONTEXT] for b in self.replay if len(b)])
 
     def state_dict(self) -> dict:
         """Only the filled part of each storage and its writer's state. ``ReplayBuffer.state_dict``

@@ -134,11 +134,11 @@ def validate_config(cfg) -> None:
     if recognizer_contexts not in RECOGNIZER_CONTEXTS:
         raise ConfigError(f"unknown recognizer_contexts {recognizer_contexts!r}; valid choices: "
                           f"{', '.join(RECOGNIZER_CONTEXTS)}")
-    collected = recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS
-    if collected and (not cfg.use_context or cfg.task_sampling != "per_robot"):
-        raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs the selection module and a robot "
-                          "per task; valid: --use-context --task-sampling per_robot, or "
-                          "--recognizer-contexts buffer")
+    # Without a context there is no recognizer: the field is ignored, as kl_weight is.
+    collected = recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS and cfg.use_context
+    if collected and cfg.task_sampling != "per_robot":
+        raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs a robot per task; valid: "
+                          "--task-sampling per_robot, or --recognizer-contexts buffer")
     workers = getattr(cfg, "collector", "sync") != "sync"
     if workers and prior_fl:
         raise ConfigError("prior_reference FL switches the RAG's leg from this process; valid: "

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -100,16 +103,17 @@ def test_a_micro_run_collects_adaptation_contexts_and_trains_on_them(tmp_path, m
     assert out["results"]["wall_s"]["adaptation_contexts"] > 0 and out["updates"] == 4
 
 
-def test_adaptation_contexts_need_the_selection_module():
+def test_collected_contexts_need_a_robot_per_task_and_runs_without_a_context_ignore_them(tmp_path):
     from pipeline.cli import parse_config
 
-    module = recipe_module("part_sac")
-
-    def config(value):
-        argv = ["--preset", "smoke", "--recognizer-contexts", value]
-        return parse_config(module.Config, module.PRESETS, argv)
-
-    with pytest.raises(ConfigError, match="recognizer_contexts adaptation needs the selection module"):
-        module.main(config("adaptation"))
+    meta, part = recipe_module("meta_sac"), recipe_module("part_sac")
+    argv = ["--preset", "smoke", "--task-sampling", "random"]
+    with pytest.raises(ConfigError, match="recognizer_contexts both needs a robot per task"):
+        meta.main(parse_config(meta.Config, meta.PRESETS, argv))
     with pytest.raises(ConfigError, match="unknown recognizer_contexts 'all'; valid choices: buffer, adapt"):
-        module.main(config("all"))
+        part.main(parse_config(part.Config, part.PRESETS, [*argv, "--recognizer-contexts", "all"]))
+    # part_sac keeps the default (both) but has no recognizer: it collects no contexts.
+    out = part.main(parse_config(part.Config, part.PRESETS, [*MICRO, "--runs-dir", str(tmp_path)]))
+    config = json.loads((Path(out["run_dir"]) / "config.json").read_text())
+    assert config["recognizer_contexts"] == "both" and not config["use_context"]
+    assert not out["results"]["wall_s"].get("adaptation_contexts")
