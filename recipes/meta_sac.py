@@ -337,7 +337,7 @@ def main(cfg: Config) -> dict:
         if frames >= cfg.warmup_frames and buffers.ready(1):
             owed += cfg.updates_per_round * got / frames_per_round  # the preset's update ratio
             with timer("update"):
-                if cfg.encoder_inputs == "normalized_delta" and not agent.encoder.normalization_fitted:
+                if agent.encoder.state_dim is not None and not agent.encoder.normalization_fitted:
                     agent.encoder.fit_normalization(buffers.transitions(NORMALIZATION_SAMPLES))
                 for _ in range(int(owed)):
                     batch, context = buffers.sample()

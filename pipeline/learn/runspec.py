@@ -44,7 +44,7 @@ class RunSpec:
                          episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
 
     def method_kwargs(self) -> dict:
-        """How ``pipeline.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
+        """How ``pipeline.evaluation.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
         c = self.config
         return {"adapt_steps": self.adapt_steps, "method": c.get("method", "Ref+MetaRL"),
                 "use_context": bool(c.get("use_context", True)), "residual": c.get("residual", "joint"),
@@ -53,12 +53,21 @@ class RunSpec:
     def agent_config(self) -> AgentConfig:
         names = {f.name for f in fields(AgentConfig)}
         values = {k: (tuple(v) if isinstance(v, list) else v) for k, v in self.config.items() if k in names}
+        if not self.config.get("use_context", True):
+            # No context, no encoder input to shape: the unused encoder keeps the raw size, so
+            # the random init of everything built after it (and the run) is as before the
+            # normalized_delta default.
+            values["encoder_inputs"] = "raw"
         return AgentConfig(**values)
 
 
 def agent_from_checkpoint(path: str, urdf: str | None = None):
     """(agent with the checkpoint's weights, robot spec, RunSpec); ``CheckpointError`` on a bad file."""
-    payload = load_checkpoint(path)
+    return agent_from_payload(load_checkpoint(path), urdf)
+
+
+def agent_from_payload(payload: dict, urdf: str | None = None):
+    """``agent_from_checkpoint`` of a checkpoint already loaded."""
     spec = RunSpec(payload["config"])
     robot = make_robot(spec.config["robot"], urdf or spec.config.get("urdf"))
     agent = Agent(spec.agent_config())
