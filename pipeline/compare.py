@@ -27,7 +27,8 @@ from __future__ import annotations
 import sys
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail
-from pipeline.evaluation.compare import RECIPES, compare, format_summary, train_all
+from pipeline.evaluation.compare import compare, format_summary, train_all
+from pipeline.evaluation.methods import recipe_names
 from pipeline.world.robots import make_robot
 
 
@@ -36,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", nargs="*", default=[], help="run folders to compare")
     parser.add_argument("--out", required=True)
     parser.add_argument("--train", action="store_true", help="run the recipes first (see --recipes)")
-    parser.add_argument("--recipes", nargs="+", default=list(RECIPES))
+    recipes = recipe_names()
+    parser.add_argument("--recipes", nargs="+", default=list(recipes))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--preset", default="quick")
     parser.add_argument("--parallel", type=int, default=2, help="recipe processes at a time")
@@ -46,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--urdf", default=None, help="its URDF (lite3: or LITE3_URDF)")
     args = parser.parse_args(argv)
     try:
-        unknown = [r for r in args.recipes if r not in RECIPES]
+        unknown = [r for r in args.recipes if r not in recipes]
         if unknown:
-            raise CliError(f"unknown recipes {unknown}; valid choices: {', '.join(RECIPES)}")
+            raise CliError(f"unknown recipes {unknown}; valid choices: {', '.join(recipes)}")
         if args.parallel < 1:
             raise CliError("--parallel must be a positive integer")
         dirs = list(args.runs)

@@ -1,4 +1,4 @@
-"""Evaluate Ref-Only and Ref+MetaRL on every train and test task at Fig. 3's two cases.
+"""Evaluate Ref-Only and any recipe's checkpoint on every train and test task at Fig. 3's two cases.
 
     python -m pipeline.evaluate --checkpoint runs/<run>/checkpoints/last.pt [--seeds 0 1 2] [--out DIR]
     python -m pipeline.evaluate --checkpoint ... --diagnose [--per-task 25] [--seeds 0]
@@ -38,17 +38,25 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.per_task < 2:
         parser.error(f"per-task {args.per_task} is out of range; valid: at least 2")
-    from pipeline.learn.runspec import agent_from_checkpoint
+    from pipeline.evaluation.policies import META_SAC, load_policy
 
     try:
-        agent, robot, cfg = agent_from_checkpoint(args.checkpoint, urdf=args.urdf)
+        policy = load_policy(args.checkpoint, urdf=args.urdf)
     except BAD_INPUT as err:
         return fail(err)
+    robot, cfg = policy.robot, policy.spec
     out = args.out or os.path.dirname(os.path.dirname(os.path.abspath(args.checkpoint)))
     if args.diagnose:
-        return _diagnose(agent, robot, cfg, args, out)
-    results = evaluate(agent, robot, splits=cfg.splits(), env_config=cfg.eval_env_config(),
-                       seeds=tuple(args.seeds), **cfg.method_kwargs())
+        if policy.family != META_SAC:
+            return fail(ValueError(f"{args.checkpoint} is a {policy.family} checkpoint ({policy.method}): "
+                                   "it has no selection module to diagnose"))
+        return _diagnose(policy.agent, robot, cfg, args, out)
+    env_config = cfg.eval_env_config()
+    results = evaluate(policy.agent, robot, splits=cfg.splits(), env_config=env_config,
+                       seeds=tuple(args.seeds), method=policy.method, residual=policy.residual,
+                       residual_bound=policy.residual_bound,
+                       adapt_steps=int(cfg.config.get("adapt_steps", 50)),  # recorded in results.json
+                       controller=lambda legs: policy.controller(legs, env_config))
     write_results(results, out, f"{robot.name}: {os.path.basename(out)}")
     print(format_table(results, out))
     return 0

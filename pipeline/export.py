@@ -25,7 +25,8 @@ from pipeline.deployment.export import OPSET, export
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m pipeline.export", description=__doc__.split("\n\n")[0])
     parser.add_argument("--checkpoint", required=True,
-                        help="a meta-SAC checkpoint (runs/<run>/checkpoints/last.pt)")
+                        help="a checkpoint of the meta-SAC family, every model-free recipe "
+                             "(runs/<run>/checkpoints/last.pt); DT and model-based ones are refused")
     parser.add_argument("--out", required=True, help="output directory for the graphs and deploy.json")
     parser.add_argument("--urdf", default=None, help="the robot's URDF, for robots that do not ship one")
     args = parser.parse_args(argv)

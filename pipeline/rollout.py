@@ -41,7 +41,8 @@ MAX_SPEED = 1.5
 def parse_args(argv: list[str] | None):
     parser = ArgumentParser(prog="python -m pipeline.rollout", description=__doc__.split("\n\n")[0])
     parser.add_argument("--policy", required=True,
-                        help=f"{', '.join(POLICIES)} or a meta-SAC checkpoint (Ref+MetaRL with adaptation)")
+                        help=f"{', '.join(POLICIES)} or any recipe's checkpoint "
+                             "(runs/<run>/checkpoints/last.pt; with Algorithm 2 where the method has it)")
     add_robot_args(parser)
     add_fault_args(parser)
     parser.add_argument("--seconds", type=finite_float("seconds"), default=10.0)

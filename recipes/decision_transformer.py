@@ -31,18 +31,33 @@ sys.path.insert(0, ROOT)  # `python recipes/decision_transformer.py` from a chec
 
 from modules.decision_transformer import make_dt_module  # noqa: E402
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.evaluate import evaluate  # noqa: E402
 from pipeline.evaluation.expert_episodes import expert_episodes  # noqa: E402
+from pipeline.evaluation.methods import Method, register  # noqa: E402
+from pipeline.evaluation.run_report import finish_run  # noqa: E402
 from pipeline.learn import dt_dataset  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
 from pipeline.learn.collection import COLLECTORS  # noqa: E402
 from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
+from pipeline.learn.run_setup import (  # noqa: E402
+    TrainConfig,  # noqa: E402
+    learner_threads,
+    open_run_dir,
+    run_name,
+)
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
-from pipeline.learn.validation import LOGGERS, check_choices, check_numbers  # noqa: E402
+from pipeline.learn.validation import (  # noqa: E402
+    FRACTION,
+    LOGGERS,
+    NON_NEGATIVE,
+    POSITIVE,
+    check_choices,
+    check_numbers,
+    ranged,
+)
 from pipeline.world import keys  # noqa: E402
-from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402
 from recipes import meta_sac  # noqa: E402
 
@@ -50,69 +65,54 @@ TARGET_RETURNS = ("max", "p90")
 
 
 @dataclass
-class Config:
+class Config(TrainConfig):
     """Every field can be set on the command line; ``--preset`` picks the defaults."""
 
     preset: str = "quick"
     """smoke (seconds, for tests), quick, paper (the experts at meta-SAC's paper preset)."""
     recipe: str = "decision_transformer"
     method: str = "DT"
-    residual: str = "joint"
-    """The action: a joint residual over the RAG, as for every Ref+ method."""
-    robot: str = "a1"
-    urdf: str | None = None
     experiment: str = "forward"
     """The experts train on this experiment's training tasks; the DT is tested on all."""
-    seed: int = 0
+    seed: int = ranged(0, NON_NEGATIVE)
     """The DT's seed (its initial weights and context sampling)."""
-    speed: float = 0.5
-    episode_seconds: float = 10.0
-    """Length of the dataset's episodes."""
-    expert_frames: int = 80_000
+    expert_frames: int = ranged(80_000, POSITIVE)
     """Environment frames per expert (one robot on one task). 40k (a quarter of meta-SAC's
     quick budget, the same frames per task) left the experts' own-task MELV at 0.11-0.69 with
     no upward trend and the FL_hip expert below Ref-Only, so the experts get twice that."""
-    expert_seed: int = 0
+    expert_seed: int = ranged(0, NON_NEGATIVE)
     """The experts' and the dataset's seed, shared by every DT seed."""
     experts_dir: str = "runs/dt-experts"
     """Where the experts and the dataset live (made once, reused by later runs)."""
-    episodes_per_task: int = 25
+    episodes_per_task: int = ranged(25, POSITIVE)
     """Dataset episodes per expert, the stuck angle drawn from curriculum level 0, 1, .., 4 in turn."""
-    context: int = 20
+    context: int = ranged(20, POSITIVE)
     """K: steps in the DT's context."""
-    embed: int = 128
-    layers: int = 3
-    heads: int = 1
-    dropout: float = 0.1
-    batch_size: int = 64
+    embed: int = ranged(128, POSITIVE)
+    layers: int = ranged(3, POSITIVE)
+    heads: int = ranged(1, POSITIVE)
+    dropout: float = ranged(0.1, FRACTION)
+    batch_size: int = ranged(64, POSITIVE)
     """Contexts per gradient step."""
-    updates: int = 10_000
+    updates: int = ranged(10_000, POSITIVE)
     """Gradient steps on the dataset."""
-    lr: float = 1e-4
-    weight_decay: float = 1e-4
-    warmup_updates: int = 1_000
+    lr: float = ranged(1e-4, POSITIVE)
+    weight_decay: float = ranged(1e-4, NON_NEGATIVE)
+    warmup_updates: int = ranged(1_000, POSITIVE)
     """Linear learning-rate warm-up, as in the DT paper."""
-    grad_clip: float = 0.25
-    return_scale: float = 100.0
+    grad_clip: float = ranged(0.25, POSITIVE)
+    return_scale: float = ranged(100.0, POSITIVE)
     """Returns-to-go enter the model divided by this (an episode of 500 steps returns 0-400)."""
     target_return: str = "max"
     """The return the DT is asked for at test time: max (the dataset's highest episode
     return) or p90 (its 90th percentile)."""
-    residual_bound: float = DEFAULT_RESIDUAL_BOUND
-    eval_seeds: tuple[int, ...] = (0, 1, 2)
-    eval_seconds: float = 10.0
-    checkpoint_every: int = 1_000
+    checkpoint_every: int = ranged(1_000, POSITIVE)
     """Gradient steps between checkpoints (and at the end)."""
     collector: str = "multiprocess"
     """The experts' collector (``meta_sac.py``'s field); the DT itself trains offline."""
-    torch_threads: int = 0
-    """0: min(2, CPU count)."""
-    logger: str = "wandb"
-    """wandb (offline when no WANDB_API_KEY), csv or none."""
-    runs_dir: str = "runs"
-    run_name: str | None = None
-    resume: str | None = None
-    """A checkpoint of this recipe to continue from (its weights, optimizer, counters, RNG)."""
+
+
+METHOD = register(Method.of(Config, color="C7", order=7))
 
 
 PRESETS = {
@@ -201,10 +201,9 @@ def main(cfg: Config) -> dict:
     state = load_checkpoint(cfg.resume, expected=DT_FORMAT) if cfg.resume else None
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
-    torch.set_num_threads(cfg.torch_threads or max(1, min(2, os.cpu_count() or 1)))
+    torch.set_num_threads(learner_threads(cfg.torch_threads))
     robot = make_robot(cfg.robot, cfg.urdf)
-    name = (cfg.run_name or (state or {}).get("run_name")
-            or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
+    name = run_name(cfg, robot.name, state)
 
     # Experts and the dataset (shared by every DT seed: a lock keeps two DT runs started
     # together, as pipeline.compare --parallel does, from training the same experts twice).
@@ -213,10 +212,7 @@ def main(cfg: Config) -> dict:
         fcntl.flock(lock, fcntl.LOCK_EX)
         experts = train_experts(cfg)
         buffer, manifest = make_dataset(cfg, experts)
-    run_dir = os.path.join(cfg.runs_dir, name)
-    os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
-    with open(os.path.join(run_dir, "config.json"), "w") as f:
-        json.dump(dataclasses.asdict(cfg), f, indent=2)
+    run_dir = open_run_dir(cfg, name)
 
     # The DT, its loss and optimizer.
     policy = dt_policy(dataclasses.asdict(cfg))
@@ -286,9 +282,7 @@ def main(cfg: Config) -> dict:
                     "experts": {t: {k: v for k, v in e.items() if k != "returns"}
                                 for t, e in manifest["experts"].items()},
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
-    write_results(results, run_dir, f"{robot.name}: {name}")
-    log.close()
-    print(format_table(results, run_dir))
+    finish_run(results, run_dir, robot.name, name, log)
     return {"run_dir": run_dir, "updates": updates, "first_loss": first_loss, "results": results,
             "dataset": manifest["path"]}
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.grbal import PRESETS as GRBAL_PRESETS  # noqa: E402
 from recipes.grbal import Config as GrBALConfig  # noqa: E402
 from recipes.grbal import cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
@@ -31,6 +32,9 @@ class Config(GrBALConfig):
     candidates: int = 64  # CEM: 3 iterations of 64 sequences, the 8 best refit the Gaussian
     plan_iterations: int = 3
     top_k: int = 8
+
+
+METHOD = register(Method.of(Config, color="C8", order=8))
 
 
 PRESETS = {**GRBAL_PRESETS,

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -26,6 +27,9 @@ class Config(MetaSACConfig):
     residual_bound: float = 0.04
     """m per foot axis: about what the method's 0.15 rad moves a foot on a 0.2 m link
     (chosen before any run)."""
+
+
+METHOD = register(Method.of(Config, color="C6", order=6))
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -25,6 +26,9 @@ class Config(MetaSACConfig):
     use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
     task_sampling: str = "random"  # each reset draws a task ...
     train_tasks: str = "all"  # ... from the train and the test tasks
+
+
+METHOD = register(Method.of(Config, color="C2", order=2))
 
 
 if __name__ == "__main__":

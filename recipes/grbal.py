@@ -16,10 +16,8 @@ reading only the robot's own observations.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +29,9 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.evaluation.episodes import run_episodes  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.evaluate import evaluate  # noqa: E402
+from pipeline.evaluation.methods import Method, register  # noqa: E402
+from pipeline.evaluation.run_report import finish_run  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
 from pipeline.learn.mbrl.learners import LEARNERS  # noqa: E402
 from pipeline.learn.mbrl.runs import (  # noqa: E402
@@ -43,17 +43,30 @@ from pipeline.learn.mbrl.runs import (  # noqa: E402
     windows,
 )
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
+from pipeline.learn.run_setup import (  # noqa: E402
+    TrainConfig,  # noqa: E402
+    learner_threads,
+    open_run_dir,
+    run_name,
+)
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
-from pipeline.learn.validation import LOGGERS, ConfigError, check_choices, check_numbers  # noqa: E402
-from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
+from pipeline.learn.validation import (  # noqa: E402
+    LOGGERS,
+    NON_NEGATIVE,
+    POSITIVE,
+    ConfigError,
+    check_choices,
+    check_numbers,
+    ranged,
+)
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.faults import level_for_progress, make_fault, sample_angle, task_joints  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402
 
 
 @dataclass
-class Config:
+class Config(TrainConfig):
     """Every field can be set on the command line; ``--preset`` picks the defaults."""
 
     preset: str = "quick"
@@ -63,56 +76,44 @@ class Config:
     method: str = "GrBAL"
     learner: str = "grbal"
     """fadm, grbal or rebal: what the model is and how it adapts (``pipeline.learn.mbrl.learners``)."""
-    residual: str = "joint"
-    """The action: a joint residual over the RAG, as for every Ref+ method."""
-    robot: str = "a1"
-    urdf: str | None = None
     experiment: str = "forward"
     """Trained on its four training tasks; tested on all eight."""
-    seed: int = 0
-    speed: float = 0.5
-    episode_seconds: float = 10.0
+    episode_seconds: float = ranged(10.0, POSITIVE)
     """Length of a collection episode (one per robot per round)."""
-    rounds: int = 20
+    rounds: int = ranged(20, POSITIVE)
     """Collect-then-fit rounds; frames = rounds x 4 robots x up to 500 steps (40k at most)."""
-    fit_updates: int = 200
+    fit_updates: int = ranged(200, POSITIVE)
     """Gradient steps on the model after each round's collection."""
-    batch_size: int = 32
+    batch_size: int = ranged(32, POSITIVE)
     """Windows per gradient step."""
-    history: int = 16
+    history: int = ranged(16, POSITIVE)
     """M: the recent transitions the model adapts to (GrBAL's code: 16)."""
-    future: int = 16
+    future: int = ranged(16, POSITIVE)
     """K: the transitions after them that the adapted model must predict."""
-    hidden: tuple[int, ...] = (256, 256)
+    hidden: tuple[int, ...] = ranged((256, 256), POSITIVE)
     """The dynamics MLP (GrBAL's code: 512 x 512, the paper preset)."""
-    members: int = 1
+    members: int = ranged(1, POSITIVE)
     """Ensemble size (FADM: 5)."""
-    inner_lr: float = 0.01
+    inner_lr: float = ranged(0.01, POSITIVE)
     """GrBAL's adaptation step size (its code: 0.01)."""
-    gru_hidden: int = 128
+    gru_hidden: int = ranged(128, POSITIVE)
     """ReBAL's GRU width."""
-    rollout_weight: float = 0.0
+    rollout_weight: float = ranged(0.0, NON_NEGATIVE)
     """FADM's open-loop K-step error term (0: one-step error only)."""
-    lr: float = 1e-3
-    horizon: int = 8
+    lr: float = ranged(1e-3, POSITIVE)
+    horizon: int = ranged(8, POSITIVE)
     """Planning horizon in control steps (GrBAL's code: 10)."""
-    candidates: int = 200
+    candidates: int = ranged(200, POSITIVE)
     """Action sequences per planning iteration (GrBAL's code: about 1,000)."""
-    plan_iterations: int = 1
+    plan_iterations: int = ranged(1, POSITIVE)
     """CEM iterations; 1 with ``top_k=1`` is random shooting (GrBAL, ReBAL)."""
-    top_k: int = 1
+    top_k: int = ranged(1, POSITIVE)
     """Elite sequences per CEM iteration."""
-    residual_bound: float = DEFAULT_RESIDUAL_BOUND
-    eval_seeds: tuple[int, ...] = (0, 1, 2)
-    eval_seconds: float = 10.0
-    torch_threads: int = 0
-    """0: min(2, CPU count)."""
-    logger: str = "wandb"
-    """wandb (offline when no WANDB_API_KEY), csv or none."""
-    runs_dir: str = "runs"
-    run_name: str | None = None
     resume: str | None = None
     """A checkpoint of this recipe to continue from (model, optimizer, transitions, counters, RNG)."""
+
+
+METHOD = register(Method.of(Config, color="C9", order=9))
 
 
 PRESETS = {
@@ -148,16 +149,12 @@ def main(cfg: Config) -> dict:
     validate(cfg)
     state = load_checkpoint(cfg.resume, expected=MBRL_FORMAT) if cfg.resume else None
     torch.manual_seed(cfg.seed)
-    torch.set_num_threads(cfg.torch_threads or max(1, min(2, os.cpu_count() or 1)))
+    torch.set_num_threads(learner_threads(cfg.torch_threads))
     robot = make_robot(cfg.robot, cfg.urdf)
     tasks = training_tasks(cfg.experiment, "train")
-    name = (cfg.run_name or (state or {}).get("run_name")
-            or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
-    run_dir = os.path.join(cfg.runs_dir, name)
-    os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
+    name = run_name(cfg, robot.name, state)
+    run_dir = open_run_dir(cfg, name)
     config = dataclasses.asdict(cfg)
-    with open(os.path.join(run_dir, "config.json"), "w") as f:
-        json.dump(config, f, indent=2)
 
     # Env settings, learner, optimizer and the transition store.
     env_config = EnvConfig(episode_seconds=cfg.episode_seconds, speed=cfg.speed)
@@ -229,9 +226,7 @@ def main(cfg: Config) -> dict:
                            controller=lambda legs: make_controller(config, learner, eval_config.target_vel))
     results.update({"run": name, "frames": frames, "updates": updates,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
-    write_results(results, run_dir, f"{robot.name}: {name}")
-    log.close()
-    print(format_table(results, run_dir))
+    finish_run(results, run_dir, robot.name, name, log)
     return {"run_dir": run_dir, "frames": frames, "updates": updates, "results": results}
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -26,6 +27,9 @@ class Config(MetaSACConfig):
     loss: str = "meta_redq"  # pipeline.learn.meta_sac._EnsembleSACLoss inside MetaSACLoss
     num_critics: int = 10  # REDQ's ensemble
     critic_subset: int = 2  # REDQ's in-target minimisation set
+
+
+METHOD = register(Method.of(Config, color="darkviolet", order=13))
 
 
 if __name__ == "__main__":

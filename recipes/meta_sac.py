@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import os
 import sys
 import time
@@ -33,8 +32,10 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.envs.stack import env_for_share  # noqa: E402
 from pipeline.evaluation.diagnostics import collect_adaptation_contexts, diagnose, diagnostic_metrics  # noqa: E402
-from pipeline.evaluation.evaluate import eval_metrics, evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.evaluate import eval_metrics, evaluate  # noqa: E402
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
+from pipeline.evaluation.run_report import finish_run  # noqa: E402
 from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts  # noqa: E402
 from pipeline.learn.agent import Agent  # noqa: E402
 from pipeline.learn.buffers import TaskBuffers  # noqa: E402
@@ -42,10 +43,24 @@ from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint,
 from pipeline.learn.collection import make_rounds, round_stats  # noqa: E402
 from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
 from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
+from pipeline.learn.run_setup import (  # noqa: E402
+    TrainConfig,  # noqa: E402
+    learner_threads,
+    open_run_dir,
+    run_name,
+)
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
-from pipeline.learn.validation import COLLECTED_RECOGNIZER_CONTEXTS, validate_config  # noqa: E402
+from pipeline.learn.validation import (  # noqa: E402
+    COLLECTED_RECOGNIZER_CONTEXTS,
+    NON_NEGATIVE,
+    POSITIVE,
+    UNIT,
+    at_least,
+    ranged,
+    validate_config,
+)
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
@@ -55,7 +70,7 @@ from pipeline.world.sim import SimConfig  # noqa: E402
 
 
 @dataclass
-class Config:
+class Config(TrainConfig):
     """Every field can be set on the command line; ``--preset`` picks the defaults."""
 
     preset: str = "quick"
@@ -73,61 +88,48 @@ class Config:
     task_sampling: str = "per_robot"
     """per_robot: robot i always runs task i (per-task buffers, Algorithm 1); random: each
     reset draws a task for each of ``num_robots`` robots (domain randomization)."""
-    num_robots: int = 4
+    num_robots: int = ranged(4, POSITIVE)
     """Robots with ``task_sampling random`` (per_robot uses one per task)."""
-    residual: str = "joint"
-    """What the action means: joint (RAG + residual), foothold (IK of RAG feet + offset, m),
-    standing (standing pose + residual: no RAG)."""
     loss: str = "meta_sac"
     """meta_sac (eqs. 2-7 on TorchRL's SACLoss), meta_redq (the same with REDQ's critic
     ensemble, ``num_critics`` and ``critic_subset``) or redq (TorchRL's REDQLoss; no context)."""
-    num_critics: int = 2
+    num_critics: int = ranged(2, POSITIVE)
     """Q nets of the meta_redq and redq losses (REDQ's ensemble: 10 in its paper and in redq.py and
     meta_redq.py); meta_sac always uses the twin 2 and ignores it."""
-    critic_subset: int = 2
+    critic_subset: int = ranged(2, POSITIVE)
     """meta_redq and redq: how many of the Q nets, drawn afresh each step, give the target minimum."""
-    robot: str = "a1"
-    """a1 (ships with pybullet) or lite3 (needs --urdf or LITE3_URDF)."""
-    urdf: str | None = None
-    experiment: str = "forward"
-    """forward: train FL/FR hip+knee, test HL/HR; diagonal: all 12 joints at heading pi/4;
-    stuck1..stuck6: tasks of 1..6 stuck joints, 8 drawn combinations to train on, 8 held out."""
     terrain: str = "flat"
     """flat or rough (a heightfield, ``SimConfig.rough_amplitude`` peak to peak) for training
     and evaluation."""
-    seed: int = 0
-    speed: float = 0.5
-    """Target speed (m/s)."""
-    episode_seconds: float = 10.0
     command_ramp: bool = False
     """Ramp each command over the motor substeps, as the deploy loop does, instead of holding
     it (the paper's setting). A policy trained held lost 0.06 MELV deployed with the ramp."""
-    total_frames: int = 160_000
+    total_frames: int = ranged(160_000, POSITIVE)
     """Environment steps over all robots (at 80k the quick preset does not yet beat Ref-Only)."""
-    steps_per_phase: int = 50
+    steps_per_phase: int = ranged(50, POSITIVE)
     """Per robot and round: steps with z from the prior, then as many with the posterior z."""
-    updates_per_round: int = 40
+    updates_per_round: int = ranged(40, POSITIVE)
     """Gradient steps after each collection round (each over all training tasks)."""
-    warmup_frames: int = 4_000
+    warmup_frames: int = ranged(4_000, NON_NEGATIVE)
     """Frames collected before the first gradient step."""
-    actor_warmup_updates: int = 2_000
+    actor_warmup_updates: int = ranged(2_000, NON_NEGATIVE)
     """Gradient steps that train only the critics, V, encoder and recognizer before the actor
     moves: a freshly initialised Q pulls the residual to its bounds, and the robots fall."""
-    batch_size: int = 128
+    batch_size: int = ranged(128, POSITIVE)
     """Actor/critic samples per task and gradient step (Table II: 256)."""
-    context_batch_size: int = 64
+    context_batch_size: int = ranged(64, POSITIVE)
     """Context transitions per task for z (Table II: 64)."""
-    buffer_size: int = 100_000
+    buffer_size: int = ranged(100_000, POSITIVE)
     """Per task (Table II: 1e6; the quick preset never fills 1e5)."""
-    context_capacity: int = 400
-    lr: float = 3e-4
+    context_capacity: int = ranged(400, POSITIVE)
+    lr: float = ranged(3e-4, POSITIVE)
     """Learning rate of the critics, V, encoder, recognizer and alpha (Table II)."""
-    actor_lr: float = 1e-4
+    actor_lr: float = ranged(1e-4, POSITIVE)
     """Learning rate of the actor (Table II: 3e-4); lower in the quick preset, where the
     critics have seen little data and a fast actor runs to the residual's bounds."""
-    gamma: float = 0.99
-    tau: float = 5e-3
-    kl_weight: float = 0.01
+    gamma: float = ranged(0.99, UNIT)
+    tau: float = ranged(5e-3, UNIT)
+    kl_weight: float = ranged(0.01, NON_NEGATIVE)
     """beta of eq. (2) (the paper gives none; PEARL 0.1). With 0.1 the KL term left one live latent
     dimension and the diagonal recognizer read 49-60 % of fresh contexts; with 0.01 (and the two
     settings below) it read 1,199 of 1,200 (results/encoder/README.md)."""
@@ -135,23 +137,23 @@ class Config:
     """Let eq. (17)'s cross-entropy train the encoder too (a deviation: the paper trains the
     recognizer on the encoder as the critic left it). With False, z stayed at the prior
     (KL 0.001-0.03 nats) and the recognizer answered FL for every context."""
-    reward_scale: float = 1.0
-    alpha_init: float = 1e-3
+    reward_scale: float = ranged(1.0, POSITIVE)
+    alpha_init: float = ranged(1e-3, POSITIVE)
     """Initial entropy weight (learned). With 0.1 the entropy bonus outweighed the reward's
     differences between actions: the actor's scale grew from 0.2 to 0.7 in 800 updates
     (0.08 rad of mean residual) and the robots fell (reward per step +0.4 -> -1.2)."""
     fixed_alpha: bool = False
-    latent_dim: int = 5
-    encoder_hidden: tuple[int, ...] = (200, 200, 200)
+    latent_dim: int = ranged(5, POSITIVE)
+    encoder_hidden: tuple[int, ...] = ranged((200, 200, 200), POSITIVE)
     encoder_inputs: str = "normalized_delta"
     """What the context encoder reads per transition: raw ((s, a, r, s'), the paper's) or
     normalized_delta (also s' - s, every feature standardized with statistics fixed from the
     warm-up data: modules/context_encoder.py). Raw joint velocities of tens of rad/s drowned a
     stuck joint's near-zero change of angle (offline: 0.92 -> 1.00 test accuracy)."""
-    recognizer_hidden: tuple[int, ...] = (200, 200, 200)
-    actor_hidden: tuple[int, ...] = (256, 256)
-    critic_hidden: tuple[int, ...] = (256, 256)
-    residual_bound: float = DEFAULT_RESIDUAL_BOUND
+    recognizer_hidden: tuple[int, ...] = ranged((200, 200, 200), POSITIVE)
+    actor_hidden: tuple[int, ...] = ranged((256, 256), POSITIVE)
+    critic_hidden: tuple[int, ...] = ranged((256, 256), POSITIVE)
+    residual_bound: float = ranged(DEFAULT_RESIDUAL_BOUND, POSITIVE)
     """Largest residual per joint (rad; the paper gives none). Chosen on the training reward:
     with 0.3 the reward per step fell from +0.3 (the RAG alone) to -0.4 once the actor moved
     and was still -0.08 after 80k frames; with 0.15 it rose to about +0.7 by 115k frames."""
@@ -159,11 +161,9 @@ class Config:
     """The RAG's reference leg while z comes from the prior: safe (each task's uninjured
     leg, known in training) or FL (as Algorithm 2 starts at test time, so the recognizer
     trains on contexts like those it reads there; the posterior phase keeps the safe leg)."""
-    adapt_steps: int = 50
+    adapt_steps: int = ranged(50, POSITIVE)
     """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
-    eval_seeds: tuple[int, ...] = (0, 1, 2)
-    eval_seconds: float = 10.0
-    checkpoint_every: int = 20
+    checkpoint_every: int = ranged(20, POSITIVE)
     """Rounds between checkpoints (and at the end)."""
     recognizer_contexts: str = "both"
     """What eq. (17)'s cross-entropy reads: buffer (the z of each task's context batch from C_i,
@@ -173,21 +173,21 @@ class Config:
     buffer trains the recognizer on contexts unlike those it reads at test time (diagonal: 485 of
     1,200 misclassified); both read 1,199 of 1,200. Runs without a context have no recognizer and
     ignore it."""
-    adaptation_contexts_every: int = 10
+    adaptation_contexts_every: int = ranged(10, POSITIVE)
     """recognizer_contexts adaptation or both: rounds between two collections of fresh contexts."""
-    adaptation_contexts_per_task: int = 8
+    adaptation_contexts_per_task: int = ranged(8, POSITIVE)
     """recognizer_contexts adaptation or both: contexts per task per collection, and per task in
     each gradient step's cross-entropy (offline, distinct contexts per task decided accuracy:
     10 -> 0.80, 50 -> 1.00)."""
-    adaptation_contexts_keep: int = 0
+    adaptation_contexts_keep: int = ranged(0, NON_NEGATIVE)
     """recognizer_contexts adaptation or both: collections the store keeps per task, newest first; 0
     keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
     results/encoder/README.md)."""
-    diagnose_every: int = 100
+    diagnose_every: int = ranged(100, NON_NEGATIVE)
     """Rounds between the selection module's training-time diagnostics (the recognizer per leg, a
     probe of the task from z and the KL per latent dimension on fresh Algorithm-2 contexts, logged
     as diag/*); 0: only at the end. Runs without a context skip them."""
-    diagnose_contexts: int = 6
+    diagnose_contexts: int = ranged(6, at_least(2))
     """Fresh Algorithm-2 contexts per training task for the training-time diagnostics (the end of
     the run uses twice as many; ``python -m pipeline.evaluate --diagnose`` 25 by default)."""
     diagnose_ablations: bool = True
@@ -200,20 +200,17 @@ class Config:
     collector: str = "multiprocess"
     """sync (rounds in this process, one phase after the other), multiprocess (rounds in
     worker processes while the learner updates) or ray (the same on Ray actors)."""
-    num_workers: int = 1
+    num_workers: int = ranged(1, POSITIVE)
     """Collection workers for multiprocess and ray; each runs a contiguous share of the robots."""
     ray_address: str | None = None
     """A running Ray cluster to collect on (``ray start --head`` prints it); none starts a local one."""
-    torch_threads: int = 0
+    torch_threads: int = ranged(0, NON_NEGATIVE)
     """The learner's torch intra-op threads; 0 means min(2, CPU count) minus one per
     collection worker (at least 1). Give 1 per process when several trainings share a
     2-core machine: 2 threads each there ran 10x slower (spin-waits)."""
-    logger: str = "wandb"
-    """wandb (offline when no WANDB_API_KEY), csv or none."""
-    runs_dir: str = "runs"
-    run_name: str | None = None
-    resume: str | None = None
-    """A checkpoint to continue from, with its counters, optimizers, curriculum and RNG."""
+
+
+METHOD = register(Method.of(Config, color="C1", order=1))
 
 
 PRESETS = {
@@ -247,19 +244,15 @@ def main(cfg: Config) -> dict:
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     workers = cfg.num_workers if cfg.collector != "sync" else 0
-    threads = cfg.torch_threads or max(1, min(2, os.cpu_count() or 1) - workers)
+    threads = learner_threads(cfg.torch_threads, workers)
     torch.set_num_threads(threads)
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
     tasks = training_tasks(cfg.experiment, cfg.train_tasks)
     per_robot = cfg.task_sampling == "per_robot"
     n = len(tasks) if per_robot else cfg.num_robots
-    name = (cfg.run_name or (state or {}).get("run_name")
-            or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}")
-    run_dir = os.path.join(cfg.runs_dir, name)
-    os.makedirs(os.path.join(run_dir, "checkpoints"), exist_ok=True)
-    with open(os.path.join(run_dir, "config.json"), "w") as f:
-        json.dump(dataclasses.asdict(cfg), f, indent=2)
+    name = run_name(cfg, robot.name, state)
+    run_dir = open_run_dir(cfg, name)
 
     # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
     # training); random, each reset draws a task and the reference leg is FL (no selection).
@@ -386,12 +379,10 @@ def main(cfg: Config) -> dict:
                                               ablations=cfg.diagnose_ablations, show_progress=True)
     results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
-    write_results(results, run_dir, f"{robot.name}: {name}")
     log.log(eval_metrics(results), frames)
     if "diagnostics" in results:
         log.log(diagnostic_metrics(results["diagnostics"]), frames)
-    log.close()
-    print(format_table(results, run_dir))
+    finish_run(results, run_dir, robot.name, name, log)
     return {"run_dir": run_dir, "frames": frames, "rounds": rounds, "updates": updates,
             "first_losses": first_losses, "results": results}
 

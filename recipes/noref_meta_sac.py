@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -26,6 +27,9 @@ class Config(MetaSACConfig):
     residual_bound: float = 0.8
     """rad. The policy makes the whole gait, so far wider than the method's 0.15 (chosen
     before any run, from the A1 trot's joint ranges, about +-0.5 rad around standing)."""
+
+
+METHOD = register(Method.of(Config, color="C5", order=5))
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -24,6 +25,9 @@ class Config(MetaSACConfig):
     method: str = "Ref+PartSAC"
     use_context: bool = False  # no encoder or recognizer: z = 0, reference leg FL
     task_sampling: str = "random"  # each reset draws one of the training tasks
+
+
+METHOD = register(Method.of(Config, color="C3", order=3))
 
 
 if __name__ == "__main__":

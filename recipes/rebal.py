@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.grbal import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.grbal import Config as GrBALConfig  # noqa: E402
 
@@ -23,6 +24,9 @@ class Config(GrBALConfig):
     recipe: str = "rebal"
     method: str = "ReBAL"
     learner: str = "rebal"  # a GRU over the last M transitions conditions the MLP
+
+
+METHOD = register(Method.of(Config, color="saddlebrown", order=10))
 
 
 if __name__ == "__main__":

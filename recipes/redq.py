@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 
@@ -28,6 +29,9 @@ class Config(MetaSACConfig):
     loss: str = "redq"  # the swap against full_sac.py, with its ensemble size below
     num_critics: int = 10  # REDQ's ensemble (its paper's setting)
     critic_subset: int = 2  # REDQ's in-target minimisation set
+
+
+METHOD = register(Method.of(Config, color="C4", order=4))
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.redq import Config as REDQConfig  # noqa: E402
 
@@ -24,6 +25,9 @@ class Config(REDQConfig):
     method: str = "REDQ-NoRef"
     residual: str = "standing"  # StandingResidual: q* = q_init + a, no RAG
     residual_bound: float = 0.8  # rad, NoRef+MetaRL's bound (paper decision 15)
+
+
+METHOD = register(Method.of(Config, color="darkred", order=12))
 
 
 if __name__ == "__main__":

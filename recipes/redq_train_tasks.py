@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from pipeline.evaluation.methods import Method, register  # noqa: E402
 from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
 from recipes.redq import Config as REDQConfig  # noqa: E402
 
@@ -23,6 +24,9 @@ class Config(REDQConfig):
     recipe: str = "redq_train_tasks"
     method: str = "REDQ-train"
     train_tasks: str = "train"  # never a test task
+
+
+METHOD = register(Method.of(Config, color="lightcoral", order=11))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ Ref-Only is deterministic (the RAG reads clean contacts), so one evaluation seed
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
 import time
@@ -19,51 +18,54 @@ from dataclasses import dataclass
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate, format_table, write_results  # noqa: E402
+from pipeline.evaluation.evaluate import evaluate  # noqa: E402
+from pipeline.evaluation.methods import Method, register  # noqa: E402
+from pipeline.evaluation.run_report import finish_run  # noqa: E402
+from pipeline.learn.run_setup import (  # noqa: E402
+    RunConfig,  # noqa: E402
+    open_run_dir,
+    run_name,
+)
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits  # noqa: E402
-from pipeline.learn.validation import validate_config  # noqa: E402
+from pipeline.learn.validation import (  # noqa: E402
+    NON_NEGATIVE,
+    POSITIVE,
+    ranged,
+    validate_config,  # noqa: E402
+)
 from pipeline.world.robots import make_robot  # noqa: E402
 
 PRESETS = {"smoke": dict(eval_seconds=1.0), "quick": {}, "paper": {}}
 
 
 @dataclass
-class Config:
+class Config(RunConfig):
     preset: str = "quick"
     """smoke (a 1 s episode per case, for tests), quick or paper (10 s, as every recipe)."""
     recipe: str = "ref_only"
     method: str = "Ref-Only"
-    robot: str = "a1"
-    urdf: str | None = None
-    experiment: str = "forward"
-    """forward (train FL/FR, test HL/HR) or diagonal (all 12 joints at heading pi/4)."""
-    seed: int = 0
+    seed: int = ranged(0, NON_NEGATIVE)
     """Only the run name's; Ref-Only has no randomness."""
-    speed: float = 0.5
-    eval_seconds: float = 10.0
-    adapt_steps: int = 50
+    adapt_steps: int = ranged(50, POSITIVE)
     """Unused (no adaptation); kept so the config reads like the other recipes'."""
-    runs_dir: str = "runs"
-    run_name: str | None = None
+
+
+METHOD = register(Method.of(Config, color="C0", order=0))
 
 
 def main(cfg: Config) -> dict:
     validate_config(cfg)
     splits = task_splits(cfg.experiment)
     robot = make_robot(cfg.robot, cfg.urdf)
-    name = cfg.run_name or f"{robot.name}__{cfg.recipe}__{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
-    run_dir = os.path.join(cfg.runs_dir, name)
-    os.makedirs(run_dir, exist_ok=True)
-    with open(os.path.join(run_dir, "config.json"), "w") as f:
-        json.dump(dataclasses.asdict(cfg), f, indent=2)
+    name = run_name(cfg, robot.name)
+    run_dir = open_run_dir(cfg, name, checkpoints=False)
     start = time.perf_counter()
     env_config = RunSpec(dataclasses.asdict(cfg)).eval_env_config()
     results = evaluate(None, robot, splits=splits, env_config=env_config)
     results.update({"run": name, "frames": 0, "updates": 0,
                     "wall_s": {"evaluate": round(time.perf_counter() - start, 1)}})
-    write_results(results, run_dir, f"{robot.name}: {name}")
-    print(format_table(results, run_dir))
+    finish_run(results, run_dir, robot.name, name)
     return {"run_dir": run_dir, "results": results}
 
 

@@ -125,9 +125,11 @@ def deploy_config(agent, robot, run_config: dict, checkpoint: str) -> dict:
 
 def export(checkpoint: str, out: str, *, urdf: str | None = None) -> dict:
     """Write the graphs and ``deploy.json`` into ``out``; returns the deploy config."""
-    from pipeline.learn.runspec import agent_from_checkpoint
+    from pipeline.evaluation.policies import load_policy, require_exportable
 
-    agent, robot, spec = agent_from_checkpoint(checkpoint, urdf=urdf)
+    policy = load_policy(checkpoint, urdf=urdf)
+    require_exportable(policy, checkpoint)
+    agent, robot, spec = policy.agent, policy.robot, policy.spec
     agent.eval()
     if os.path.exists(out) and not os.path.isdir(out):
         raise BadInput(f"--out {out} exists and is not a directory")

@@ -14,12 +14,11 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from pipeline.evaluation.evaluate import BASELINE
 from pipeline.evaluation.figures import FIGURES, Comparison
-from pipeline.evaluation.methods import RECIPES, method_order  # noqa: F401  (RECIPES: the CLI's choices)
+from pipeline.evaluation.methods import method_order
 from pipeline.evaluation.records import ROOT, project_relative
 from pipeline.world.errors import BadInput
-
-BASELINE = "Ref-Only"
 
 
 def load_run(path: str) -> dict:

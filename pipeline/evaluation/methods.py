@@ -1,13 +1,21 @@
 """The method registry: every method a recipe trains (or Ref-Only), in the order of tables and plots.
 
-A new method is a recipe file in ``recipes/`` plus one ``METHODS`` entry; the comparison
-harness (``pipeline.compare``), its figures and its inference table read this registry,
-and a test fails when a recipe is missing from it.
+A method has one home, its recipe: ``recipes/<name>.py`` declares it with one line,
+``METHOD = register(Method.of(Config, color=..., order=...))``, reading its name, label,
+residual and loss from the recipe's own ``Config``. The comparison harness (``pipeline.compare``),
+its figures and its inference table read ``methods()``, which imports every file in
+``recipes/`` once, by name, as a plugin loader does: library code holds no import of a
+recipe (``tests/test_layers.py``), and no second list needs keeping in step.
 """
 
 from __future__ import annotations
 
+import importlib
+import sys
 from dataclasses import dataclass
+from pathlib import Path
+
+RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
 
 
 @dataclass(frozen=True)
@@ -24,27 +32,64 @@ class Method:
     model-based methods: their dynamics model's, ``pipeline.learn.mbrl.learners``)."""
     color: str
     """Its colour in every comparison plot (a matplotlib colour)."""
+    order: float
+    """Its place in tables, legends and the CLI's choices (lower first)."""
+
+    @classmethod
+    def of(cls, config_class: type, *, color: str, order: float) -> Method:
+        """The method a recipe's config declares (its ``recipe``, ``method``, ``residual`` and
+        ``loss`` defaults), so nothing is written twice."""
+        config = config_class()
+        return cls(config.recipe, config.method, getattr(config, "residual", "joint"),
+                   getattr(config, "loss", None), color, order)
 
 
-METHODS: tuple[Method, ...] = (
-    Method("ref_only", "Ref-Only", "joint", None, "C0"),
-    Method("meta_sac", "Ref+MetaRL", "joint", "meta_sac", "C1"),
-    Method("full_sac", "Ref+FullSAC", "joint", "meta_sac", "C2"),
-    Method("part_sac", "Ref+PartSAC", "joint", "meta_sac", "C3"),
-    Method("redq", "REDQ", "joint", "redq", "C4"),
-    Method("noref_meta_sac", "NoRef+MetaRL", "standing", "meta_sac", "C5"),
-    Method("foothold_meta_sac", "Foothold+MetaRL", "foothold", "meta_sac", "C6"),
-    Method("decision_transformer", "DT", "joint", None, "C7"),
-    Method("fadm", "FADM", "joint", None, "C8"),
-    Method("grbal", "GrBAL", "joint", None, "C9"),
-    Method("rebal", "ReBAL", "joint", None, "saddlebrown"),
-    Method("redq_train_tasks", "REDQ-train", "joint", "redq", "lightcoral"),
-    Method("redq_noref", "REDQ-NoRef", "standing", "redq", "darkred"),
-    Method("meta_redq", "Ref+MetaREDQ", "joint", "meta_redq", "darkviolet"),
-)
-BY_RECIPE = {m.recipe: m for m in METHODS}
-BY_LABEL = {m.label: m for m in METHODS}
-RECIPES = tuple(BY_RECIPE)
+_REGISTERED: dict[str, Method] = {}
+_discovered = False
+
+
+def register(method: Method) -> Method:
+    """Add a method (a recipe does it at import). Registering it again is a no-op: ``python
+    recipes/x.py`` runs the file as ``__main__`` and discovery may import it as ``recipes.x``."""
+    for other in _REGISTERED.values():
+        if other != method and method.label == other.label and method.recipe != other.recipe:
+            raise ValueError(f"method label {method.label!r} is taken by recipe {other.recipe!r}")
+    current = _REGISTERED.get(method.recipe)
+    if current is not None and current != method:
+        raise ValueError(f"recipe {method.recipe!r} registers two methods: {current} and {method}")
+    _REGISTERED[method.recipe] = method
+    return method
+
+
+def _discover() -> None:
+    global _discovered
+    if _discovered:
+        return
+    _discovered = True
+    root = str(RECIPES_DIR.parent)
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    for path in sorted(RECIPES_DIR.glob("*.py")):
+        if not path.stem.startswith("_"):
+            importlib.import_module(f"recipes.{path.stem}")
+
+
+def methods() -> tuple[Method, ...]:
+    """Every registered method (recipes/ imported at the first call), in table order."""
+    _discover()
+    return tuple(sorted(_REGISTERED.values(), key=lambda m: (m.order, m.recipe)))
+
+
+def by_recipe() -> dict[str, Method]:
+    return {m.recipe: m for m in methods()}
+
+
+def by_label() -> dict[str, Method]:
+    return {m.label: m for m in methods()}
+
+
+def recipe_names() -> tuple[str, ...]:
+    return tuple(m.recipe for m in methods())
 
 
 LEGEND_COLUMNS = 6
@@ -54,10 +99,10 @@ off the figure's edges."""
 
 def method_order(labels) -> list[str]:
     """Labels in registry order; labels not in the registry follow, by name."""
-    order = [m.label for m in METHODS]
+    order = [m.label for m in methods()]
     return sorted(set(labels), key=lambda m: (order.index(m) if m in order else len(order), m))
 
 
 def method_color(label: str, fallback_index: int = 0) -> str:
-    method = BY_LABEL.get(label)
-    return method.color if method else f"C{(len(METHODS) + fallback_index) % 10}"
+    method = by_label().get(label)
+    return method.color if method else f"C{(len(methods()) + fallback_index) % 10}"

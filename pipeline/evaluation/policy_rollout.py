@@ -1,13 +1,14 @@
-"""One episode of a trained checkpoint (Ref+MetaRL and its variants, with Algorithm 2's
-adaptation where the method has it), as ``python -m pipeline.rollout --policy FILE`` runs it."""
+"""One episode of a trained checkpoint of any recipe (Algorithm 2's adaptation where the
+method has it), as ``python -m pipeline.rollout --policy FILE`` runs it."""
 
 from __future__ import annotations
 
 import dataclasses
 
 from pipeline.evaluation.episodes import run_episodes
+from pipeline.evaluation.policies import load_policy
 from pipeline.learn.adaptation import Adaptive
-from pipeline.learn.runspec import RunSpec, agent_from_checkpoint
+from pipeline.learn.runspec import RunSpec
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import RobotSpec
@@ -33,9 +34,12 @@ def run_checkpoint(path: str, robot: RobotSpec, fault: Fault, config: EnvConfig,
                    seed: int = 0, urdf: str | None = None) -> tuple[dict, dict, str, EnvConfig]:
     """(rollout arrays, metrics, the method's label, the config it ran): the sim runs as the
     policy was trained (held or ramped commands)."""
-    agent, _, spec = agent_from_checkpoint(path, urdf=urdf)
-    config = dataclasses.replace(config, sim=dataclasses.replace(config.sim, command_ramp=spec.command_ramp))
-    (data, metrics), = checkpoint_episodes(agent, spec, robot, [fault], config, ref_leg=ref_leg, seed=seed,
-                                           true_legs=[fault.injured_legs[0] if fault.joints else None])[0]
+    policy = load_policy(path, urdf=urdf)
+    sim = dataclasses.replace(config.sim, command_ramp=policy.spec.command_ramp)
+    config = dataclasses.replace(config, sim=sim)
+    true_legs = [fault.injured_legs[0] if fault.joints else None]
+    (data, metrics), = run_episodes(robot, [fault], config, ref_leg=ref_leg, seed=seed,
+                                    controller=policy.controller(true_legs, config), residual=policy.residual,
+                                    residual_bound=policy.residual_bound)
     metrics["checkpoint"] = path
-    return data, metrics, spec.method_kwargs()["method"], config
+    return data, metrics, policy.method, config

@@ -18,7 +18,7 @@ from pipeline.world.faults import reference_leg_avoiding
 
 
 class Adaptive:
-    """A controller for ``pipeline.rollout.run_episodes``: Ref+MetaRL with online adaptation."""
+    """A controller for ``pipeline.evaluation.episodes.run_episodes``: Ref+MetaRL with online adaptation."""
 
     name = "ref+metarl"
 

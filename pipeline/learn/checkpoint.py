@@ -58,9 +58,9 @@ def save_checkpoint(path: str, payload: dict, *, format: str = CHECKPOINT_FORMAT
     os.replace(tmp, path)
 
 
-def load_checkpoint(path: str, expected: str = CHECKPOINT_FORMAT) -> dict:
-    """Load a checkpoint of format ``expected``, or raise ``CheckpointError`` with one clear
-    line when it is unusable."""
+def load_checkpoint(path: str, expected: str | tuple[str, ...] = CHECKPOINT_FORMAT) -> dict:
+    """Load a checkpoint of format ``expected`` (or of any of several), or raise
+    ``CheckpointError`` with one clear line when it is unusable."""
     if not os.path.isfile(path):
         raise CheckpointError(f"checkpoint not found: {path}")
     try:
@@ -68,8 +68,12 @@ def load_checkpoint(path: str, expected: str = CHECKPOINT_FORMAT) -> dict:
     except (EOFError, RuntimeError, pickle.UnpicklingError, ValueError, OSError, AttributeError,
             ImportError, IndexError, KeyError):
         raise CheckpointError(f"checkpoint {path} is truncated or not a torch checkpoint") from None
-    if not isinstance(payload, dict) or payload.get("format") != expected:
+    allowed = (expected,) if isinstance(expected, str) else tuple(expected)
+    if not isinstance(payload, dict) or payload.get("format") not in allowed:
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        if len(allowed) > 1:
+            raise CheckpointError(f"checkpoint {path} is not a checkpoint of this project (format "
+                                  f"{found!r}; valid: {', '.join(repr(a) for a in allowed)})")
         what = "meta-SAC" if expected == CHECKPOINT_FORMAT else expected.split("/")[1]
         raise CheckpointError(f"checkpoint {path} is not a {what} checkpoint of this project "
                               f"(format {found!r}, expected {expected!r})")

@@ -71,7 +71,11 @@ def dt_policy(config: dict, obs_dim: int = keys.STATE_DIM, action_dim: int = 12)
 
 def dt_from_checkpoint(path: str) -> tuple[DTPolicy, dict, float]:
     """(policy with the checkpoint's weights, the run's config, its target return)."""
-    payload = load_checkpoint(path, expected=DT_FORMAT)
+    return dt_from_payload(load_checkpoint(path, expected=DT_FORMAT))
+
+
+def dt_from_payload(payload: dict) -> tuple[DTPolicy, dict, float]:
+    """``dt_from_checkpoint`` of a checkpoint already loaded."""
     policy = dt_policy(payload["config"])
     policy.load_state_dict(payload["policy"])
     return policy.eval(), payload["config"], float(payload["target_return"])

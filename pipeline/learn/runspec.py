@@ -44,7 +44,7 @@ class RunSpec:
                          episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
 
     def method_kwargs(self) -> dict:
-        """How ``pipeline.evaluation.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
+        """How ``evaluation.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
         c = self.config
         return {"adapt_steps": self.adapt_steps, "method": c.get("method", "Ref+MetaRL"),
                 "use_context": bool(c.get("use_context", True)), "residual": c.get("residual", "joint"),

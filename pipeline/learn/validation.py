@@ -1,7 +1,7 @@
 """Checks of a recipe's config before anything runs or is written: choices, ranges, combinations.
 
-Every numeric field of every recipe's config has a rule in ``NUMERIC_RULES`` (a test
-fails when a recipe adds one without a rule), so ``--total-frames -5`` or
+Every numeric field of every recipe's config declares its valid range beside its default
+(``ranged``; a test fails when a recipe adds one without), so ``--total-frames -5`` or
 ``--residual-bound 0`` stop at once with one line naming the field and its valid range.
 """
 
@@ -26,32 +26,29 @@ COLLECTED_RECOGNIZER_CONTEXTS = ("adaptation", "both")
 POSITIVE = (0, False, None, False)
 NON_NEGATIVE = (0, True, None, False)
 UNIT = (0, False, 1, True)
-NUMERIC_RULES: dict[str, tuple] = {
-    "seed": NON_NEGATIVE, "num_robots": POSITIVE, "speed": POSITIVE, "episode_seconds": POSITIVE,
-    "eval_seconds": POSITIVE, "total_frames": POSITIVE, "steps_per_phase": POSITIVE,
-    "updates_per_round": POSITIVE, "warmup_frames": NON_NEGATIVE, "actor_warmup_updates": NON_NEGATIVE,
-    "batch_size": POSITIVE, "context_batch_size": POSITIVE, "buffer_size": POSITIVE,
-    "context_capacity": POSITIVE, "lr": POSITIVE, "actor_lr": POSITIVE, "gamma": UNIT, "tau": UNIT,
-    "kl_weight": NON_NEGATIVE, "reward_scale": POSITIVE, "alpha_init": POSITIVE, "latent_dim": POSITIVE,
-    "encoder_hidden": POSITIVE, "recognizer_hidden": POSITIVE, "actor_hidden": POSITIVE,
-    "critic_hidden": POSITIVE, "residual_bound": POSITIVE, "adapt_steps": POSITIVE,
-    "eval_seeds": NON_NEGATIVE, "checkpoint_every": POSITIVE, "torch_threads": NON_NEGATIVE,
-    "num_workers": POSITIVE, "num_critics": POSITIVE, "critic_subset": POSITIVE,
-    "diagnose_every": NON_NEGATIVE, "diagnose_contexts": (2, True, None, False),
-    "adaptation_contexts_every": POSITIVE, "adaptation_contexts_per_task": POSITIVE,
-    "adaptation_contexts_keep": NON_NEGATIVE,
-    # recipes/decision_transformer.py
-    "expert_frames": POSITIVE, "expert_seed": NON_NEGATIVE, "episodes_per_task": POSITIVE,
-    "context": POSITIVE, "embed": POSITIVE, "layers": POSITIVE, "heads": POSITIVE,
-    "dropout": (0, True, 1, False),
-    "updates": POSITIVE, "weight_decay": NON_NEGATIVE, "warmup_updates": POSITIVE, "grad_clip": POSITIVE,
-    "return_scale": POSITIVE,
-    # recipes/grbal.py, fadm.py, rebal.py
-    "rounds": POSITIVE, "fit_updates": POSITIVE, "history": POSITIVE, "future": POSITIVE, "hidden": POSITIVE,
-    "members": POSITIVE, "inner_lr": POSITIVE, "gru_hidden": POSITIVE, "rollout_weight": NON_NEGATIVE,
-    "horizon": POSITIVE, "candidates": POSITIVE, "plan_iterations": POSITIVE, "top_k": POSITIVE,
-}
-"""Field name -> valid range; tuple fields (hidden sizes, seeds) apply it to each element."""
+FRACTION = (0, True, 1, False)
+RANGE = "range"
+"""The metadata key of a config field's valid range (``ranged``)."""
+
+
+def at_least(low: float) -> tuple:
+    return (low, True, None, False)
+
+
+def ranged(default, rule: tuple):
+    """A numeric config field's default with its valid range beside it, e.g.
+    ``total_frames: int = ranged(160_000, POSITIVE)``; tuple fields (hidden sizes, seeds)
+    apply it to each element. A subclass that redeclares the field keeps the range."""
+    return dataclasses.field(default=default, metadata={RANGE: rule})
+
+
+def field_range(config_class: type, name: str) -> tuple | None:
+    """The range declared with the field, by the nearest class that declares one."""
+    for cls in config_class.__mro__:
+        field = getattr(cls, "__dataclass_fields__", {}).get(name)
+        if field is not None and RANGE in field.metadata:
+            return field.metadata[RANGE]
+    return None
 
 
 def numeric_fields(config_class: type) -> list[str]:
@@ -89,11 +86,13 @@ def check_range(name: str, value, rule: tuple) -> None:
 
 
 def check_numbers(cfg) -> None:
-    """``ConfigError`` for the first numeric field outside its rule (or without one)."""
+    """``ConfigError`` for the first numeric field outside its range (or declared without one)."""
     for name in numeric_fields(type(cfg)):
-        if name not in NUMERIC_RULES:
-            raise ConfigError(f"config field {name} has no range rule in pipeline.learn.validation")
-        check_range(name.replace("_", "-"), getattr(cfg, name), NUMERIC_RULES[name])
+        rule = field_range(type(cfg), name)
+        if rule is None:
+            raise ConfigError(f"config field {name} has no range; declare it as "
+                              f"{name} = ranged(DEFAULT, RULE) (pipeline.learn.validation)")
+        check_range(name.replace("_", "-"), getattr(cfg, name), rule)
 
 
 def check_choices(cfg, choices: dict[str, tuple[str, ...]]) -> None:

@@ -67,3 +67,21 @@ def test_bad_dt_settings_stop_before_anything_is_written(tmp_path):
     with pytest.raises(ConfigError, match="context 0 is out of range"):
         dt.main(dt.parse(["--preset", "smoke", "--runs-dir", str(tmp_path), "--context", "0"]))
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_rollout_and_evaluate_read_a_dt_checkpoint_and_export_refuses_it(dt_runs, tmp_path, capsys):
+    from pipeline import evaluate, export, rollout
+    from pipeline.evaluation.policies import DT, load_policy
+
+    _, first, _, _ = dt_runs
+    ckpt = os.path.join(first["run_dir"], "checkpoints", "last.pt")
+    assert (load_policy(ckpt).family, load_policy(ckpt).method) == (DT, "DT")
+    assert rollout.main(["--policy", ckpt, "--stuck", "HR_knee=2.1", "--seconds", "0.3",
+                         "--out", str(tmp_path / "roll")]) == 0
+    assert json.loads((tmp_path / "roll" / "metrics.json").read_text())["policy"] == "DT"
+    assert evaluate.main(["--checkpoint", ckpt, "--seeds", "0", "--out", str(tmp_path / "eval")]) == 0
+    capsys.readouterr()
+    assert export.main(["--checkpoint", ckpt, "--out", str(tmp_path / "onnx")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Decision Transformer checkpoint (DT); it cannot be exported" in err[0]

@@ -83,3 +83,24 @@ def test_the_inference_bench_times_the_recipes_own_planner_sizes(name, preset):
     config = dataclasses.asdict(_parse(name, ["--preset", preset]))
     for field, value in MPC_SIZES[name][preset].items():
         assert config[field] == value, (name, preset, field)
+
+
+@pytest.mark.slow
+def test_every_command_reads_an_mpc_checkpoint_and_export_refuses_it_in_one_line(mbrl_runs, tmp_path, capsys):
+    from pipeline import evaluate, export, rollout
+    from pipeline.evaluation.policies import MPC, load_policy
+
+    ckpt = os.path.join(mbrl_runs["fadm"]["run_dir"], "checkpoints", "last.pt")
+    policy = load_policy(ckpt)
+    assert (policy.family, policy.method, policy.residual) == (MPC, "FADM", "joint")
+    assert rollout.main(["--policy", ckpt, "--stuck", "HL_knee=2.1", "--seconds", "0.3",
+                         "--out", str(tmp_path / "roll")]) == 0
+    metrics = json.loads((tmp_path / "roll" / "metrics.json").read_text())
+    assert metrics["policy"] == "FADM" and metrics["steps"] == 15
+    assert evaluate.main(["--checkpoint", ckpt, "--seeds", "0", "--out", str(tmp_path / "eval")]) == 0
+    assert json.loads((tmp_path / "eval" / "results.json").read_text())["method"] == "FADM"
+    capsys.readouterr()
+    assert export.main(["--checkpoint", ckpt, "--out", str(tmp_path / "onnx")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "model-based (MPC) checkpoint (FADM); it cannot be exported" in err[0]
+    assert not (tmp_path / "onnx").exists()

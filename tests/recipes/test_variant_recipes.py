@@ -34,18 +34,20 @@ def _variant(name):
 _load = _variant
 
 
-def test_every_recipe_is_in_the_method_registry_and_agrees_with_it():
+def test_every_recipe_registers_its_own_method_and_the_registry_finds_it():
     from pipeline.envs.stack import RESIDUALS
-    from pipeline.evaluation.methods import BY_RECIPE
+    from pipeline.evaluation.methods import by_recipe, recipe_names
     from pipeline.learn.losses import LOSSES
+    from pipeline.learn.run_setup import RunConfig
 
-    assert sorted(BY_RECIPE) == RECIPES, "recipes/ and pipeline.evaluation.methods.METHODS differ"
+    assert sorted(recipe_names()) == RECIPES  # discovered from recipes/, no list kept by hand
     for recipe in RECIPES:
-        config, method = _load(recipe).Config(), BY_RECIPE[recipe]
-        assert config.recipe == recipe and config.method == method.label, recipe
-        assert method.residual in RESIDUALS and getattr(config, "residual", "joint") == method.residual
-        assert method.loss is None or (method.loss in LOSSES and config.loss == method.loss), recipe
-        assert hasattr(_load(recipe), "PRESETS") and hasattr(_load(recipe), "main"), recipe
+        module, method = _load(recipe), by_recipe()[recipe]
+        assert module.METHOD == method and module.Config().method == method.label, recipe
+        assert method.residual in RESIDUALS and (method.loss is None or method.loss in LOSSES), recipe
+        assert hasattr(module, "PRESETS") and hasattr(module, "main"), recipe
+        assert issubclass(module.Config, RunConfig), recipe  # the common fields have one home
+    assert recipe_names()[:2] == ("ref_only", "meta_sac")  # the order of every table
 
 
 @pytest.fixture(scope="module")
@@ -314,14 +316,34 @@ def test_numeric_fields_are_checked_before_anything_is_written(recipe, args, exp
     assert not any(tmp_path.iterdir())  # no run folder
 
 
-def test_every_numeric_field_of_every_recipe_has_a_range_rule():
-    from pipeline.learn.validation import NUMERIC_RULES, numeric_fields
+def test_every_numeric_field_of_every_recipe_declares_its_range():
+    from pipeline.learn.validation import field_range, numeric_fields
 
     for recipe in RECIPES:
         config = _load(recipe).Config
-        missing = [f for f in numeric_fields(config) if f not in NUMERIC_RULES]
-        assert not missing, f"{recipe}: numeric fields without a rule in NUMERIC_RULES: {missing}"
+        missing = [f for f in numeric_fields(config) if field_range(config, f) is None]
+        assert not missing, f"{recipe}: numeric fields declared without ranged(...): {missing}"
         assert numeric_fields(config), recipe
+
+
+def test_a_field_without_a_range_is_one_line_naming_the_fix():
+    from dataclasses import dataclass
+
+    from pipeline.learn.validation import POSITIVE, ConfigError, check_numbers, ranged
+
+    @dataclass
+    class Base:
+        frames: int = ranged(10, POSITIVE)
+
+    @dataclass
+    class Variant(Base):
+        frames: int = 20  # redeclared: keeps the base's range
+        extra: float = 1.0
+
+    with pytest.raises(ConfigError, match="config field extra has no range; declare it as extra = ranged"):
+        check_numbers(Variant())
+    with pytest.raises(ConfigError, match="frames -1 is out of range; valid: more than 0"):
+        check_numbers(Base(frames=-1))
 
 
 def test_table_v_times_a_run_without_checkpoint_on_untrained_networks_of_its_sizes(micro, tmp_path):

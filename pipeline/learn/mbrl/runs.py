@@ -31,7 +31,11 @@ def make_controller(config: dict, learner: Learner, target_vel, *, random: bool 
 
 
 def mpc_from_checkpoint(path: str) -> tuple[Learner, dict]:
-    state = load_checkpoint(path, expected=MBRL_FORMAT)
+    return mpc_from_payload(load_checkpoint(path, expected=MBRL_FORMAT))
+
+
+def mpc_from_payload(state: dict) -> tuple[Learner, dict]:
+    """``mpc_from_checkpoint`` of a checkpoint already loaded."""
     learner = learner_from_config(state["config"])
     learner.load_state_dict(state["learner"])
     return learner.eval(), state["config"]
