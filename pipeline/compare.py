@@ -44,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--parallel", type=int, default=2, help="recipe processes at a time")
     parser.add_argument("--runs-dir", default="runs/comparison")
     parser.add_argument("--inference-calls", type=int, default=300)
+    parser.add_argument("--allow-mixed", nargs="+", default=[], metavar="FIELD",
+                        help="config fields (or 'commit') the runs may differ in beyond their methods; "
+                             "the summary names them")
     parser.add_argument("--robot", default="a1", help="the robot every trained recipe runs (--train)")
     parser.add_argument("--urdf", default=None, help="its URDF (lite3: or LITE3_URDF)")
     args = parser.parse_args(argv)
@@ -60,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
             dirs += train_all(args.recipes, args.seeds, args.preset, args.parallel, args.runs_dir, extra)
         if not dirs:
             raise CliError("no runs to compare; give --runs DIR ... or --train")
-        result = compare(dirs, args.out, inference_calls=args.inference_calls)
+        result = compare(dirs, args.out, inference_calls=args.inference_calls,
+                         allow_mixed=tuple(args.allow_mixed))
     except BAD_INPUT as err:
         return fail(err)
     print(format_summary(result))

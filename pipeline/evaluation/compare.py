@@ -138,6 +138,9 @@ def summary_markdown(result: dict) -> str:
         by_type = [np.mean([r["MELV"] for r in result["records"] if r["method"] == method
                             and r["task"].endswith(joint)] or [np.nan]) for joint in ("_hip", "_knee")]
         lines.append(f"| {method} | {by_type[0]:.3f} | {by_type[1]:.3f} |")
+    for name, values in sorted(result.get("mixed_settings", {}).items()):  # --allow-mixed
+        lines += ["", f"**Mixed setting, allowed by --allow-mixed {name}:** "
+                  + ", ".join(f"{run} {value!r}" for run, value in sorted(values.items()))]
     return "\n".join(lines) + "\n"
 
 
@@ -221,11 +224,17 @@ def run_jobs(jobs: list[tuple[str, list[str]]], runs_dir: str, parallel: int = 1
     bar.close()
 
 
-def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300) -> dict:
+def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
+            allow_mixed: tuple[str, ...] = ()) -> dict:
+    """Aggregate the runs, draw every figure, write the summaries; ``BadInput`` before any
+    write when the runs mix settings outside their methods (``allow_mixed`` overrules fields)."""
+    from pipeline.evaluation.fairness import check_one_setting
     from pipeline.evaluation.inference import inference_table
 
     runs = [load_run(d) for d in run_dirs]
+    mixed = check_one_setting(runs, tuple(allow_mixed))
     result = aggregate(runs)
+    result["mixed_settings"] = mixed
     splits, cases = _splits_and_cases(runs)
     result.update({"splits": splits, "cases": cases, "run_dirs": [project_relative(d) for d in run_dirs]})
     result["inference"] = inference_table(runs, calls=inference_calls)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import importlib
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
@@ -34,6 +34,8 @@ class Method:
     """Its colour in every comparison plot (a matplotlib colour)."""
     order: float
     """Its place in tables, legends and the CLI's choices (lower first)."""
+    config_class: type | None = field(default=None, compare=False, repr=False)
+    """The recipe's ``Config`` (what a fair comparison reads: which fields are its method's)."""
 
     @classmethod
     def of(cls, config_class: type, *, color: str, order: float) -> Method:
@@ -41,7 +43,7 @@ class Method:
         ``loss`` defaults), so nothing is written twice."""
         config = config_class()
         return cls(config.recipe, config.method, getattr(config, "residual", "joint"),
-                   getattr(config, "loss", None), color, order)
+                   getattr(config, "loss", None), color, order, config_class)
 
 
 _REGISTERED: dict[str, Method] = {}

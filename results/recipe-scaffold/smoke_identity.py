@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-VOLATILE = ("wall_s", "run", "dataset", "experts")  # time, names and paths, not results
+VOLATILE = ("wall_s", "run", "dataset", "experts", "commit")  # time, names, paths, provenance
 
 
 def recipes(checkout: Path) -> list[str]:

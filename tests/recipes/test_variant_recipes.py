@@ -247,6 +247,25 @@ def test_compare_reports_a_method_missing_a_task(micro, tmp_path, capsys):
     assert missing == {"Ref+MetaRL": ["test/HR_knee/one", "test/HR_knee/two"]}
 
 
+def test_compare_refuses_runs_of_two_settings_in_one_line_unless_allowed(micro, tmp_path, capsys):
+    from pipeline import compare
+
+    other = tmp_path / "other_adam"
+    other.mkdir()
+    src = Path(micro["part_sac"]["run_dir"])
+    config = json.loads((src / "config.json").read_text())
+    (other / "config.json").write_text(json.dumps({**config, "adam": "default"}))
+    (other / "results.json").write_text((src / "results.json").read_text())
+    dirs = [micro["meta_sac"]["run_dir"], str(other)]
+    assert compare.main(["--runs", *dirs, "--out", str(tmp_path / "cmp"), "--inference-calls", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "adam (" in err[0] and "other_adam: 'default'" in err[0], err
+    assert not (tmp_path / "cmp").exists()  # nothing half-written
+    assert compare.main(["--runs", *dirs, "--out", str(tmp_path / "cmp"), "--inference-calls", "2",
+                         "--allow-mixed", "adam"]) == 0
+    assert "Mixed setting, allowed by --allow-mixed adam:" in (tmp_path / "cmp" / "summary.md").read_text()
+
+
 def test_paths_written_into_results_are_relative_to_the_project():
     from pipeline.evaluation.records import project_relative
 
