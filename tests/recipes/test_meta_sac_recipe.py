@@ -100,7 +100,8 @@ def test_resume_continues_the_time_totals(tmp_path):
     part = _run(tmp_path, "part", "--total-frames", "240")
     path = str(Path(part["run_dir"]) / "checkpoints/last.pt")
     state = load_checkpoint(path)
-    assert set(state["timer"]) == {"collect", "update", "train"}  # train: the loop's wall time
+    # train: the loop's wall time; adaptation_contexts: eq. (17)'s own contexts (the default, both)
+    assert set(state["timer"]) == {"collect", "update", "train", "adaptation_contexts"}
     state["timer"] = {"collect": 1000.0, "update": 2000.0}  # marks the totals so they are traceable
     save_checkpoint(path, {k: v for k, v in state.items() if k != "format"})
     resumed = _run(tmp_path, "resumed", "--resume", path)
