@@ -67,7 +67,7 @@ def _diagnose(agent, robot, spec, args, out: str) -> int:
     from pipeline.world.errors import RunFailure
 
     if not spec.method_kwargs()["use_context"]:
-        method = spec.method_kwargs()["method"]
+        method = spec.method
         return fail(ValueError(f"{args.checkpoint} is a {method} checkpoint: it has no selection module "
                                "to diagnose (its recipe sets use_context False)"))
     try:

@@ -66,12 +66,15 @@ def mixed_fields(runs: list[dict]) -> dict[str, dict[str, object]]:
     for i in range(len(runs)):
         for j in range(i + 1, len(runs)):
             (root_i, var_i), (root_j, var_j) = families[i], families[j]
+            # What the two methods explain: their variants' fields, and with two bills of
+            # materials each one's own fields (the shared ones aside).
+            explained = var_i | var_j
+            if _where(root_i) != _where(root_j):
+                roots = [root for root in (root_i, root_j) if root is not None]
+                explained |= {n for root in roots for n in _own_fields(root)} - SHARED
             for name in set(settings[i]) & set(settings[j]):
-                if settings[i][name] == settings[j][name] or name in var_i | var_j:
+                if settings[i][name] == settings[j][name] or name in explained:
                     continue
-                own_roots = {n for root in (root_i, root_j) if root is not None for n in _own_fields(root)}
-                if _where(root_i) != _where(root_j) and name in own_roots - SHARED:
-                    continue  # two bills of materials: each its own field
                 slot = mixed.setdefault(name, {})
                 slot[runs[i]["name"]], slot[runs[j]["name"]] = settings[i][name], settings[j][name]
     return mixed

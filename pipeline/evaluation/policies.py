@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 
 from pipeline.learn.checkpoint import CHECKPOINT_FORMAT, CheckpointError, load_checkpoint
 from pipeline.learn.runspec import RunSpec, agent_from_payload
-from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.robots import RobotSpec, make_robot
 
@@ -40,15 +39,15 @@ class Policy:
 
     @property
     def method(self) -> str:
-        return self.spec.config.get("method", "Ref+MetaRL")  # old meta-SAC checkpoints: no label
+        return self.spec.method
 
     @property
     def residual(self) -> str:
-        return self.spec.config.get("residual", "joint")
+        return self.spec.residual
 
     @property
     def residual_bound(self) -> float:
-        return float(self.spec.config.get("residual_bound", DEFAULT_RESIDUAL_BOUND))
+        return self.spec.residual_bound
 
     def controller(self, true_legs: list, env_config: EnvConfig):
         return self.make(true_legs, env_config)

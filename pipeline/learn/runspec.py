@@ -43,12 +43,24 @@ class RunSpec:
         return EnvConfig(sim=sim,
                          episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
 
+    @property
+    def method(self) -> str:
+        """The method's label (old meta-SAC checkpoints have none: Ref+MetaRL)."""
+        return self.config.get("method", "Ref+MetaRL")
+
+    @property
+    def residual(self) -> str:
+        return self.config.get("residual", "joint")
+
+    @property
+    def residual_bound(self) -> float:
+        return float(self.config.get("residual_bound", DEFAULT_RESIDUAL_BOUND))
+
     def method_kwargs(self) -> dict:
         """How ``evaluation.evaluate.evaluate`` runs this run's policy (old checkpoints: meta-SAC)."""
-        c = self.config
-        return {"adapt_steps": self.adapt_steps, "method": c.get("method", "Ref+MetaRL"),
-                "use_context": bool(c.get("use_context", True)), "residual": c.get("residual", "joint"),
-                "residual_bound": float(c.get("residual_bound", DEFAULT_RESIDUAL_BOUND))}
+        return {"adapt_steps": self.adapt_steps, "method": self.method,
+                "use_context": bool(self.config.get("use_context", True)), "residual": self.residual,
+                "residual_bound": self.residual_bound}
 
     def agent_config(self) -> AgentConfig:
         names = {f.name for f in fields(AgentConfig)}

@@ -39,7 +39,7 @@ def policy_episodes(run_dir: str, tasks, case: str, config: EnvConfig | None = N
     ref = run_episodes(robot, faults, config, seed=seed)
     learned, _ = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed,
                                      true_legs=[task_leg(t) for t in tasks])
-    return ref, learned, spec.method_kwargs()["method"], config
+    return ref, learned, spec.method, config
 
 
 def tracking(base_pos: np.ndarray, config: EnvConfig) -> dict:
