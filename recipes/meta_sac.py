@@ -138,6 +138,10 @@ class Config(TrainConfig):
     recognizer on the encoder as the critic left it). With False, z stayed at the prior
     (KL 0.001-0.03 nats) and the recognizer answered FL for every context."""
     reward_scale: float = ranged(1.0, POSITIVE)
+    """Multiplies the reward in the critic's target (PEARL: 5)."""
+    loss_reductions: str = "mean"
+    """mean (every loss a mean: Q nets, samples, tasks) or pearl (PEARL's: the Q nets' losses and
+    the tasks' KL summed); pipeline/learn/meta_sac.py LOSS_REDUCTIONS."""
     alpha_init: float = ranged(1e-3, POSITIVE)
     """Initial entropy weight (learned). With 0.1 the entropy bonus outweighed the reward's
     differences between actions: the actor's scale grew from 0.2 to 0.7 in 800 updates

@@ -23,7 +23,8 @@ def _common(cfg, agent) -> dict:
 def _meta_sac(cfg, agent) -> torch.nn.Module:
     return MetaSACLoss(value=agent.value, encoder=agent.encoder, recognizer=agent.recognizer,
                        kl_weight=cfg.kl_weight, recognizer_trains_encoder=cfg.recognizer_trains_encoder,
-                       use_context=cfg.use_context, **_common(cfg, agent))
+                       use_context=cfg.use_context, loss_reductions=cfg.loss_reductions,
+                       **_common(cfg, agent))
 
 
 def _redq(cfg, agent) -> torch.nn.Module:
@@ -35,7 +36,8 @@ def _meta_redq(cfg, agent) -> torch.nn.Module:
     return MetaSACLoss(value=agent.value, encoder=agent.encoder, recognizer=agent.recognizer,
                        kl_weight=cfg.kl_weight, recognizer_trains_encoder=cfg.recognizer_trains_encoder,
                        use_context=cfg.use_context, num_qvalue_nets=cfg.num_critics,
-                       sub_sample_len=cfg.critic_subset, **_common(cfg, agent))
+                       sub_sample_len=cfg.critic_subset, loss_reductions=cfg.loss_reductions,
+                       **_common(cfg, agent))
 
 
 LOSSES: dict[str, Callable] = {

@@ -117,6 +117,13 @@ class _EnsembleSACLoss(_PaperSACLoss):
         return (self._alpha * log_p - mean_q).mean(), {"log_prob": log_p.detach()}
 
 
+LOSS_REDUCTIONS = ("mean", "pearl")
+"""How the losses over Q nets and tasks are reduced: mean (every term a mean: the twin Q losses
+over nets and samples, the KL over tasks) or pearl (PEARL's: the Q nets' batch-mean losses
+summed, the KL summed over tasks; with its reward scale 5 the critic pulls on z harder against
+the KL term)."""
+
+
 class MetaSACLoss(nn.Module):
     """All meta-SAC losses for one stacked batch of tasks.
 
@@ -131,14 +138,20 @@ class MetaSACLoss(nn.Module):
                  action_dim: int = 12,
                  action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
                  recognizer_trains_encoder: bool = False, use_context: bool = True,
-                 num_qvalue_nets: int = 2, sub_sample_len: int | None = None):
+                 num_qvalue_nets: int = 2, sub_sample_len: int | None = None,
+                 loss_reductions: str = "mean"):
         """``sub_sample_len``: REDQ's critic ensemble of ``num_qvalue_nets`` (``_EnsembleSACLoss``);
-        None: the paper's twin critics, both in the minimum."""
+        None: the paper's twin critics, both in the minimum. ``loss_reductions``: one of
+        ``LOSS_REDUCTIONS``."""
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
         self.use_context = use_context  # False: plain SAC (z = 0; no encoder, KL or recognizer)
         self.kl_weight, self.reward_scale = kl_weight, reward_scale
+        if loss_reductions not in LOSS_REDUCTIONS:
+            raise ValueError(f"unknown loss_reductions {loss_reductions!r}; "
+                             f"valid: {', '.join(LOSS_REDUCTIONS)}")
+        self.pearl_reductions = loss_reductions == "pearl"
         loss_class = _PaperSACLoss if sub_sample_len is None else _EnsembleSACLoss
         self.sac = loss_class(actor_network=actor, qvalue_network=qvalue, value_network=value,
                               num_qvalue_nets=num_qvalue_nets, loss_function="l2", alpha_init=alpha_init,
@@ -185,6 +198,9 @@ class MetaSACLoss(nn.Module):
             td.set((keys.NEXT, keys.Z), z_rows.detach())
 
         loss_q, _ = self.sac.qvalue_v1_loss(flat)
+        loss_kl = self.kl_weight * kl
+        if self.pearl_reductions:  # PEARL's sums: over the Q nets' losses and over the tasks' KL
+            loss_q, loss_kl = loss_q * self.sac.num_qvalue_nets, loss_kl * tasks
         loss_actor, meta = self.sac.actor_loss(detached)
         loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
         loss_value, _ = self.sac.value_loss(detached)
@@ -201,7 +217,7 @@ class MetaSACLoss(nn.Module):
         loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
         return TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,
-            "loss_alpha": loss_alpha, "loss_kl": self.kl_weight * kl, "loss_recognizer": loss_recog,
+            "loss_alpha": loss_alpha, "loss_kl": loss_kl, "loss_recognizer": loss_recog,
             "kl": kl.detach(), "alpha": self.sac._alpha.detach(),
             "entropy": -meta["log_prob"].mean().detach(),
             "recognizer_accuracy": (logits.argmax(-1) == legs).float().mean(),

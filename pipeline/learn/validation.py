@@ -109,6 +109,7 @@ def validate_config(cfg) -> None:
     from pipeline.envs.stack import RESIDUALS
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
+    from pipeline.learn.meta_sac import LOSS_REDUCTIONS
     from pipeline.learn.update import ADAM_KINDS
     from pipeline.world.sim import TERRAINS
 
@@ -116,7 +117,7 @@ def validate_config(cfg) -> None:
     check_choices(cfg, {"task_sampling": ("per_robot", "random"),
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
-                        "encoder_inputs": ENCODER_INPUTS,
+                        "encoder_inputs": ENCODER_INPUTS, "loss_reductions": LOSS_REDUCTIONS,
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)

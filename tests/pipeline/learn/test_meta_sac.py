@@ -181,3 +181,25 @@ def test_without_context_z_is_zero_and_the_encoder_gets_nothing():
     total_loss(out).backward()
     assert all(g is None for g in _grads(agent.encoder)) and float(out["loss_kl"]) == 0.0
     assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.actor))
+
+
+@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 10, "sub_sample_len": 2}],
+                         ids=["meta_sac", "meta_redq"])
+def test_pearl_reductions_sum_the_q_nets_and_the_tasks_kl(ensemble):
+    batch, context, legs = _batch(tasks=3), torch.randn(3, C, transition_dim()), torch.tensor([0, 1, 2])
+    out = {}
+    for kind in ("mean", "pearl"):
+        _, loss = _loss(kl_weight=0.1, loss_reductions=kind, **ensemble)
+        torch.manual_seed(1)
+        out[kind] = loss(batch, context, legs)
+    nets = ensemble.get("num_qvalue_nets", 2)
+    assert torch.allclose(out["pearl"]["loss_qvalue"], nets * out["mean"]["loss_qvalue"])
+    assert torch.allclose(out["pearl"]["loss_kl"], 3 * out["mean"]["loss_kl"])
+    assert out["mean"]["loss_kl"] > 0
+    for key in ("loss_actor", "loss_value", "loss_recognizer", "kl"):  # only the two sums change
+        assert torch.equal(out["pearl"][key], out["mean"][key])
+
+
+def test_unknown_loss_reductions_is_refused():
+    with pytest.raises(ValueError, match="valid: mean, pearl"):
+        _loss(loss_reductions="sum")
