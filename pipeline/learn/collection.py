@@ -1,8 +1,8 @@
 """Collection for Algorithm 1: the z source, the TorchRL collector, routing a round to B_i and C_i.
 
-``SyncRounds`` runs a round in this process (the reference loop; the tests' determinism
-checks use it); ``pipeline.learn.workers.WorkerRounds`` runs rounds in worker processes
-or on Ray. Both offer ``collect(buffers)``, ``set_level``, ``publish`` and ``shutdown``.
+``SyncRounds`` runs a round (``pipeline.learn.round``) in this process (the reference loop;
+the tests' determinism checks use it); ``pipeline.learn.workers.WorkerRounds`` runs rounds in
+worker processes or on Ray. Both offer ``collect(buffers)``, ``set_level``, ``publish`` and ``shutdown``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.collectors import Collector
 
 from pipeline.envs.stack import find_rag, find_transform, set_reference_legs
-from pipeline.learn.buffers import TaskBuffers
+from pipeline.learn.buffers import TaskBuffers, context_vector
+from pipeline.learn.round import Algorithm1Round
 from pipeline.world import keys
 from transforms import FaultInjection
 
@@ -45,17 +46,17 @@ def store_round(data: TensorDictBase, buffers: TaskBuffers, *, to_context: bool 
 
 
 class SyncRounds:
-    """Algorithm 1's round in this process, one phase after the other.
-
-    Per round: every task's C_i empties; z from the prior (and, with ``switch_prior``, the
-    RAG's reference leg FL) for ``steps`` steps; then z from the posterior of the phase
-    just collected, with each robot's own reference leg, for ``steps`` more.
+    """Algorithm 1's round (``pipeline.learn.round``) in this process, one phase batch after
+    the other. With ``switch_prior`` the RAG's reference leg is FL during the prior phase and
+    each robot's own (``ref_legs``) during the posterior phase.
     """
 
     def __init__(self, env, agent, *, num_robots: int, steps: int, latent_dim: int, use_context: bool,
-                 switch_prior: bool = False, ref_legs: list[str] | None = None):
-        self.agent, self.n, self.latent_dim = agent, num_robots, latent_dim
-        self.use_context, self.switch_prior, self.ref_legs = use_context, switch_prior, ref_legs
+                 context_batch_size: int, switch_prior: bool = False, ref_legs: list[str] | None = None):
+        self.agent, self.n = agent, num_robots
+        self.round = Algorithm1Round(latent_dim=latent_dim, steps_per_phase=steps,
+                                     context_batch_size=context_batch_size, use_context=use_context)
+        self.switch_prior, self.ref_legs = switch_prior, ref_legs
         self.curriculum, self.rag = find_transform(env, FaultInjection), find_rag(env)
         self.z_source = ZSource(num_robots, latent_dim)
         policy = TensorDictSequential(self.z_source, agent.actor)
@@ -69,18 +70,18 @@ class SyncRounds:
         """(frames, the posterior phase for the round's statistics, its robots' indices)."""
         for task in range(self.n):  # Algorithm 1, line 4
             buffers.start_round(task)
-        if self.use_context:
-            self.z_source.z.copy_(torch.randn(self.n, self.latent_dim))  # z from the prior
+        use_context = self.round.starts_prior(0)
+        if use_context:
+            self.z_source.z.copy_(self.round.prior_z(self.n))
             if self.switch_prior:
                 set_reference_legs(self.rag, ["FL"] * self.n)
         prior = next(self._batches)
         store_round(prior, buffers)
-        if self.use_context:
+        if use_context:
             if self.switch_prior:
                 set_reference_legs(self.rag, self.ref_legs)
-            with torch.no_grad():
-                loc, var = self.agent.posterior(buffers.sample_context())
-            self.z_source.z.copy_(loc + var.sqrt() * torch.randn_like(loc))  # z from the posterior
+            context = self.round.context(context_vector(prior))
+            self.z_source.z.copy_(self.round.posterior_z(self.agent.posterior, context))
         data = next(self._batches)
         store_round(data, buffers)
         return prior.numel() + data.numel(), data, list(range(self.n))
@@ -122,7 +123,8 @@ def make_rounds(kind: str, make_share_env, agent, *, num_robots: int, num_worker
     if kind == "sync":
         return SyncRounds(make_share_env(range(num_robots)), agent, num_robots=num_robots,
                           steps=steps_per_phase, latent_dim=latent_dim, use_context=use_context,
-                          switch_prior=switch_prior, ref_legs=ref_legs)
+                          context_batch_size=context_batch_size, switch_prior=switch_prior,
+                          ref_legs=ref_legs)
     from pipeline.learn.workers import WorkerRounds  # multiprocessing and Ray load only when asked for
 
     return WorkerRounds(kind, make_share_env, agent.actor, agent.encoder, num_robots=num_robots,

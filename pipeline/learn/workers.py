@@ -1,9 +1,9 @@
 """Collection in worker processes (TorchRL's MultiAsyncCollector) or on Ray (RayCollector).
 
 Each worker owns a contiguous share of the robots (robot i runs task i) and collects whole
-rounds of Algorithm 1 by itself: the policy it runs (``RoundLatent`` + the actor) draws z
-from the prior at the round's first step and from the posterior of the round's own
-prior-phase transitions at step ``steps_per_phase``, as the single-process loop does. The
+rounds of Algorithm 1 by itself: the policy it runs (``RoundLatent`` + the actor) follows
+the round's rules (``pipeline.learn.round``) step by step, as the single-process loop
+follows them phase by phase. The
 learner routes each batch to the buffers of its robots' tasks and updates while the
 workers collect the next round, so a worker's policy lags the learner by at most one round.
 """
@@ -23,6 +23,7 @@ from torchrl.collectors import Collector, MultiAsyncCollector
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from pipeline.learn.buffers import TaskBuffers
+from pipeline.learn.round import Algorithm1Round
 from pipeline.world import keys
 from pipeline.world.errors import RunFailure
 from transforms import RoundContext
@@ -33,13 +34,13 @@ class CollectorError(RunFailure):
 
 
 class RoundLatent(TensorDictModuleBase):
-    """A worker's z for Algorithm 1's round, and the curriculum level for its env.
+    """A worker's z for Algorithm 1's round (``pipeline.learn.round``), and the curriculum
+    level for its env.
 
-    At round step 0, z ~ N(0, I) (the prior); over the prior phase it records the round's
-    transitions (``keys.LAST_TRANSITION``); at step ``steps_per_phase`` it samples
-    ``context_batch_size`` of them with replacement (as the learner's context buffer C_i
-    is sampled) and draws z from the encoder's posterior. Without context, z = 0. The
-    encoder is a submodule and ``level`` a buffer, so both travel with the policy's weights.
+    Over the prior phase it records the round's transitions (``keys.LAST_TRANSITION``), which
+    is what C_i holds when the learner's loop draws the posterior; the round's rules draw z
+    from them with this worker's own generator. The encoder is a submodule and ``level`` a
+    buffer, so both travel with the policy's weights.
     """
 
     in_keys = [keys.ROUND_STEP, keys.LAST_TRANSITION, keys.ROBOT]
@@ -50,8 +51,9 @@ class RoundLatent(TensorDictModuleBase):
         super().__init__()
         self.encoder = encoder
         self.register_buffer("level", torch.zeros((), dtype=torch.int64))
-        self.latent_dim, self.steps_per_phase = latent_dim, steps_per_phase
-        self.context_batch_size, self.use_context, self.seed = context_batch_size, use_context, seed
+        self.round = Algorithm1Round(latent_dim=latent_dim, steps_per_phase=steps_per_phase,
+                                     context_batch_size=context_batch_size, use_context=use_context)
+        self.seed = seed
         self._clear()
 
     def _clear(self) -> None:
@@ -67,22 +69,19 @@ class RoundLatent(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         step = int(tensordict[keys.ROUND_STEP].reshape(-1)[0])
         last = tensordict[keys.LAST_TRANSITION]
-        n = last.shape[0]
+        n, phase = last.shape[0], self.round.steps_per_phase
         if self._records is None or self._records.shape[0] != n:
             first_robot = int(tensordict[keys.ROBOT].reshape(-1)[0])
             self._generator = torch.Generator().manual_seed(self.seed * 1000 + first_robot)
-            self._records = torch.zeros(n, self.steps_per_phase, last.shape[-1])
-            self._z = torch.zeros(n, self.latent_dim)
-        if 0 < step <= self.steps_per_phase:  # the prior phase's transition step - 1
+            self._records = torch.zeros(n, phase, last.shape[-1])
+            self._z = torch.zeros(n, self.round.latent_dim)
+        if 0 < step <= phase:  # the prior phase's transition step - 1
             self._records[:, step - 1] = last
-        if self.use_context and step == 0:
-            self._z = torch.randn(n, self.latent_dim, generator=self._generator)
-        elif self.use_context and step == self.steps_per_phase:
-            index = torch.randint(0, self.steps_per_phase, (n, self.context_batch_size),
-                                  generator=self._generator)
-            context = torch.stack([self._records[i, index[i]] for i in range(n)])
-            loc, var = self.encoder(context)
-            self._z = loc + var.sqrt() * torch.randn(loc.shape, generator=self._generator)
+        if self.round.starts_prior(step):
+            self._z = self.round.prior_z(n, self._generator)
+        elif self.round.starts_posterior(step):
+            context = self.round.context(self._records, self._generator)
+            self._z = self.round.posterior_z(self.encoder, context, self._generator)
         tensordict.set(keys.Z, self._z.clone())
         return tensordict.set(keys.CURRICULUM_LEVEL, self.level.expand(n, 1).clone())
 
@@ -138,9 +137,9 @@ class WorkerRounds:
                  learner_threads: int, seed: int = 0, ray_address: str | None = None):
         self.kind = kind
         self.shares = chunks(num_robots, num_workers)
-        steps_per_round = 2 * steps_per_phase
         self.latent = RoundLatent(encoder, latent_dim=latent_dim, steps_per_phase=steps_per_phase,
                                   context_batch_size=context_batch_size, use_context=use_context, seed=seed)
+        steps_per_round = self.latent.round.steps
         self.policy = TensorDictSequential(self.latent, actor)
         env_fns = [functools.partial(_worker_env, functools.partial(make_env, share),
                                      robot_offset=share.start, steps_per_round=steps_per_round,
