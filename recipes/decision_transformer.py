@@ -20,6 +20,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -67,6 +68,8 @@ TARGET_RETURNS = ("max", "p90")
 @dataclass
 class Config(TrainConfig):
     """Every field can be set on the command line; ``--preset`` picks the defaults."""
+
+    checkpoint_format: ClassVar[str] = DT_FORMAT
 
     preset: str = "quick"
     """smoke (seconds, for tests), quick, paper (the experts at meta-SAC's paper preset)."""
@@ -198,7 +201,7 @@ def make_dataset(cfg: Config, experts: dict[str, str]):
 
 def main(cfg: Config) -> dict:
     validate(cfg)
-    state = load_checkpoint(cfg.resume, expected=DT_FORMAT) if cfg.resume else None
+    state = load_checkpoint(cfg.resume, expected=Config.checkpoint_format) if cfg.resume else None
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     torch.set_num_threads(learner_threads(cfg.torch_threads))
@@ -240,7 +243,8 @@ def main(cfg: Config) -> dict:
         save_checkpoint(last_path, {"config": dataclasses.asdict(cfg), "policy": policy.state_dict(),
                                     "optimizer": optimizer.state_dict(), "schedule": schedule.state_dict(),
                                     "updates": updates, "target_return": target, "rng": rng_state(),
-                                    "timer": dict(timer.totals), "run_name": name}, format=DT_FORMAT)
+                                    "timer": dict(timer.totals), "run_name": name},
+                    format=Config.checkpoint_format)
 
     policy.train()
     bar = tqdm(total=cfg.updates, initial=updates, desc="DT updates", dynamic_ncols=True)

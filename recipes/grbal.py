@@ -19,6 +19,7 @@ import dataclasses
 import os
 import sys
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -68,6 +69,8 @@ from pipeline.world.robots import make_robot  # noqa: E402
 @dataclass
 class Config(TrainConfig):
     """Every field can be set on the command line; ``--preset`` picks the defaults."""
+
+    checkpoint_format: ClassVar[str] = MBRL_FORMAT
 
     preset: str = "quick"
     """smoke (seconds, for tests), quick (this CPU: a smaller model and planner), paper (the
@@ -147,7 +150,7 @@ def round_faults(tasks: list[str], round_index: int, rounds: int, rng: np.random
 
 def main(cfg: Config) -> dict:
     validate(cfg)
-    state = load_checkpoint(cfg.resume, expected=MBRL_FORMAT) if cfg.resume else None
+    state = load_checkpoint(cfg.resume, expected=Config.checkpoint_format) if cfg.resume else None
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(learner_threads(cfg.torch_threads))
     robot = make_robot(cfg.robot, cfg.urdf)
@@ -211,7 +214,7 @@ def main(cfg: Config) -> dict:
             "transitions": store[:].to_dict(), "rounds": round_index + 1, "frames": frames,
             "updates": updates,
             "episodes": next_episode, "numpy_rng": rng.bit_generator.state, "rng": rng_state(),
-            "timer": dict(timer.totals), "run_name": name}, format=MBRL_FORMAT)
+            "timer": dict(timer.totals), "run_name": name}, format=Config.checkpoint_format)
     bar.close()
     log.write_csv(os.path.join(run_dir, "metrics.csv"))
 

@@ -2,8 +2,9 @@
 
 A method has one home, its recipe: ``recipes/<name>.py`` declares it with one line,
 ``METHOD = register(Method.of(Config, color=..., order=...))``, reading its name, label,
-residual and loss from the recipe's own ``Config``. The comparison harness (``pipeline.compare``),
-its figures and its inference table read ``methods()``, which imports every file in
+residual, loss and checkpoint format from the recipe's own ``Config``. The comparison
+harness (``pipeline.compare``), its figures and its inference table read ``methods()``,
+which imports every file in
 ``recipes/`` once, by name, as a plugin loader does: library code holds no import of a
 recipe (``tests/test_layers.py``), and no second list needs keeping in step.
 """
@@ -36,6 +37,9 @@ class Method:
     """Its place in tables, legends and the CLI's choices (lower first)."""
     config_class: type | None = field(default=None, compare=False, repr=False)
     """The recipe's ``Config`` (what a fair comparison reads: which fields are its method's)."""
+    checkpoint_format: str | None = None
+    """The format of its checkpoints (``pipeline.evaluation.policies.families`` loads each);
+    None: it saves none (Ref-Only)."""
 
     @classmethod
     def of(cls, config_class: type, *, color: str, order: float) -> Method:
@@ -43,7 +47,8 @@ class Method:
         ``loss`` defaults), so nothing is written twice."""
         config = config_class()
         return cls(config.recipe, config.method, getattr(config, "residual", "joint"),
-                   getattr(config, "loss", None), color, order, config_class)
+                   getattr(config, "loss", None), color, order, config_class,
+                   getattr(config_class, "checkpoint_format", None))
 
 
 _REGISTERED: dict[str, Method] = {}

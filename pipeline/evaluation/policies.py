@@ -4,8 +4,8 @@ Three checkpoint families exist, told apart by the format each checkpoint record
 meta-SAC family (every model-free recipe: Ref+MetaRL, the SAC and REDQ baselines, the
 ablations), the Decision Transformer and the model-based (MPC) methods. ``pipeline.evaluate``,
 ``pipeline.rollout --policy`` and ``pipeline.export`` read a checkpoint through this module, so
-a new family is one loader here and those commands know it. (Table V,
-``evaluation/inference.py``, still builds each family's bare step itself.)
+a new family is one ``Family`` here and those commands know it; Table V
+(``evaluation/inference.py``) times each policy's ``timed_step``.
 """
 
 from __future__ import annotations
@@ -13,8 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import torch
+
 from pipeline.learn.checkpoint import CHECKPOINT_FORMAT, CheckpointError, load_checkpoint
 from pipeline.learn.runspec import RunSpec, agent_from_payload
+from pipeline.world import keys
+from pipeline.world.command import compose_command, compose_foothold
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.robots import RobotSpec, make_robot
 
@@ -32,6 +36,9 @@ class Policy:
     robot: RobotSpec
     make: Callable[[list, EnvConfig], object] = field(repr=False)
     """``make(true_legs, env_config)``: a fresh ``run_episodes`` controller for a batch of robots."""
+    timed_step: Callable[[Callable[[], None], object], tuple[Callable[[], object], str]] = field(repr=False)
+    """Table V: ``timed_step(rag_update, gait)`` -> (one bare 50 Hz step for one robot, as
+    the method computes it from the state it reads; what that step computes)."""
     agent: object | None = field(default=None, repr=False)
     """The meta-SAC family's ``Agent`` (export, diagnostics); None for the others."""
     not_exportable: str | None = None
@@ -53,57 +60,156 @@ class Policy:
         return self.make(true_legs, env_config)
 
 
-def _meta_sac(payload: dict, urdf: str | None) -> Policy:
+def _meta_sac_policy(agent, spec: RunSpec, robot: RobotSpec) -> Policy:
     from pipeline.learn.adaptation import Adaptive
 
-    agent, robot, spec = agent_from_payload(payload, urdf)
     method = spec.method_kwargs()
 
     def make(true_legs, env_config):
         return Adaptive(agent, adapt_steps=spec.adapt_steps, true_legs=true_legs,
                         use_context=method["use_context"])
-    return Policy(META_SAC, spec, robot, make, agent=agent)
+
+    def timed_step(rag_update, gait):
+        actor = agent.deterministic_actor().eval()
+        obs, z = torch.zeros(1, keys.STATE_DIM), torch.zeros(1, agent.config.latent_dim)
+        bound = spec.residual_bound
+
+        def act():
+            with torch.inference_mode():
+                return actor(obs, z)[0].numpy()
+        if spec.residual == "standing":
+            return (lambda: compose_command(robot.standing_pose, act(), bound)), "actor"
+        if spec.residual == "foothold":
+            def foothold():
+                rag_update()
+                return compose_foothold(gait.foot_targets(), act().reshape(4, 3), bound, robot)
+            return foothold, "RAG feet + actor + IK"
+
+        def joint():
+            rag_update()
+            return compose_command(gait.command(), act(), bound)
+        return joint, "RAG + actor"
+    return Policy(META_SAC, spec, robot, make, timed_step, agent=agent)
 
 
-def _dt(payload: dict, urdf: str | None) -> Policy:
-    from pipeline.learn.dt_controller import DTController, dt_from_payload
+def _meta_sac(payload: dict, urdf: str | None) -> Policy:
+    agent, robot, spec = agent_from_payload(payload, urdf)
+    return _meta_sac_policy(agent, spec, robot)
 
-    policy, config, target = dt_from_payload(payload)
+
+def _meta_sac_untrained(config: dict, urdf: str | None) -> Policy:
+    from pipeline.learn.agent import Agent
+
     spec = RunSpec(config)
+    return _meta_sac_policy(Agent(spec.agent_config()).eval(), spec, _robot(config, urdf))
+
+
+def _dt_policy(policy, config: dict, target: float, robot: RobotSpec) -> Policy:
+    from pipeline.learn.dt_controller import DTController
 
     def make(true_legs, env_config):
         return DTController(policy, target_return=target, context=config["context"])
-    return Policy(DT, spec, make_robot(config["robot"], urdf or config.get("urdf")), make,
+
+    def timed_step(rag_update, gait):
+        k = config["context"]
+        window = (torch.zeros(1, k, keys.STATE_DIM), torch.zeros(1, k, 12), torch.zeros(1, k, 1))
+
+        def step():
+            rag_update()
+            with torch.inference_mode():
+                action = policy(*window)[0, -1].numpy()
+            return compose_command(gait.command(), action, float(config["residual_bound"]))
+        return step, f"RAG + DT over a context of {k} steps"
+    return Policy(DT, RunSpec(config), robot, make, timed_step,
                   not_exportable="the deploy loop runs the actor, encoder and recognizer graphs; it "
                                  "keeps no context of past steps and returns-to-go, which the DT reads")
 
 
-def _mpc(payload: dict, urdf: str | None) -> Policy:
-    from pipeline.learn.mbrl.runs import make_controller, mpc_from_payload
+def _dt(payload: dict, urdf: str | None) -> Policy:
+    from pipeline.learn.dt_controller import dt_from_payload
 
-    learner, config = mpc_from_payload(payload)
-    spec = RunSpec(config)
+    policy, config, target = dt_from_payload(payload)
+    return _dt_policy(policy, config, target, _robot(config, urdf))
+
+
+def _dt_untrained(config: dict, urdf: str | None) -> Policy:
+    from pipeline.learn.dt_controller import dt_policy
+
+    return _dt_policy(dt_policy(config).eval(), config, 0.0, _robot(config, urdf))
+
+
+def _mpc_policy(learner, config: dict, robot: RobotSpec) -> Policy:
+    from pipeline.learn.mbrl.runs import make_controller, mpc_step
 
     def make(true_legs, env_config):
         return make_controller(config, learner, env_config.target_vel)
-    return Policy(MPC, spec, make_robot(config["robot"], urdf or config.get("urdf")), make,
+
+    def timed_step(rag_update, gait):
+        plan = mpc_step(learner, config)
+
+        def step():
+            rag_update()
+            return compose_command(gait.command(), plan(), float(config["residual_bound"]))
+        what = "MPC by CEM" if config["plan_iterations"] > 1 else "MPC by random shooting"
+        sequences = (f"{config['candidates']}x{config['plan_iterations']} sequences of "
+                     f"{config['horizon']} steps")
+        return step, f"RAG + adapt to {config['history']} steps + {what} ({sequences})"
+    return Policy(MPC, RunSpec(config), robot, make, timed_step,
                   not_exportable="an MPC policy plans online with its dynamics model (CEM or random "
                                  "shooting over sampled action sequences); the deploy loop runs one "
                                  "feed-forward actor graph")
 
 
-def _families() -> dict[str, Callable[[dict, str | None], Policy]]:
+def _mpc(payload: dict, urdf: str | None) -> Policy:
+    from pipeline.learn.mbrl.runs import mpc_from_payload
+
+    learner, config = mpc_from_payload(payload)
+    return _mpc_policy(learner, config, _robot(config, urdf))
+
+
+def _mpc_untrained(config: dict, urdf: str | None) -> Policy:
+    from pipeline.learn.mbrl.runs import learner_from_config
+
+    return _mpc_policy(learner_from_config(config).eval(), config, _robot(config, urdf))
+
+
+def _robot(config: dict, urdf: str | None) -> RobotSpec:
+    return make_robot(config.get("robot", "a1"), urdf or config.get("urdf"))
+
+
+@dataclass(frozen=True)
+class Family:
+    """How one checkpoint format becomes a ``Policy``."""
+
+    name: str
+    load: Callable[[dict, str | None], Policy]
+    """(payload, urdf) -> the checkpoint's policy."""
+    untrained: Callable[[dict, str | None], Policy]
+    """(run config, urdf) -> a policy with fresh weights of the run's sizes (Table V times a
+    run whose checkpoint is not committed: a step's cost does not depend on the weights)."""
+
+
+def families() -> dict[str, Family]:
+    """Checkpoint format -> its family (a recipe's ``Config.checkpoint_format`` names one)."""
     from pipeline.learn.dt_controller import DT_FORMAT
     from pipeline.learn.mbrl.runs import MBRL_FORMAT
 
-    return {CHECKPOINT_FORMAT: _meta_sac, DT_FORMAT: _dt, MBRL_FORMAT: _mpc}
+    return {CHECKPOINT_FORMAT: Family(META_SAC, _meta_sac, _meta_sac_untrained),
+            DT_FORMAT: Family(DT, _dt, _dt_untrained),
+            MBRL_FORMAT: Family(MPC, _mpc, _mpc_untrained)}
 
 
 def load_policy(path: str, urdf: str | None = None) -> Policy:
     """The policy of any recipe's checkpoint; ``CheckpointError`` (one line) on a bad file."""
-    families = _families()
-    payload = load_checkpoint(path, expected=tuple(families))
-    return families[payload["format"]](payload, urdf)
+    known = families()
+    payload = load_checkpoint(path, expected=tuple(known))
+    return known[payload["format"]].load(payload, urdf)
+
+
+def untrained_policy(config: dict, checkpoint_format: str, urdf: str | None = None) -> Policy:
+    """The policy a run of ``config`` would have, with fresh weights (Table V without the
+    checkpoint)."""
+    return families()[checkpoint_format].untrained(config, urdf)
 
 
 def require_exportable(policy: Policy, path: str) -> None:

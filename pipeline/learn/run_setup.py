@@ -8,7 +8,9 @@ import json
 import os
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
+from pipeline.learn.checkpoint import CHECKPOINT_FORMAT
 from pipeline.learn.validation import NON_NEGATIVE, POSITIVE, ranged
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 
@@ -40,6 +42,11 @@ class RunConfig:
     written where. A recipe's ``Config`` subclasses this (or ``TrainConfig``) and redeclares a
     field only to change its default or say what it means there."""
 
+    checkpoint_format: ClassVar[str | None] = None
+    """The format this recipe's checkpoints record (``pipeline.evaluation.policies.families``
+    reads each); None: the method saves no checkpoint (Ref-Only). A class constant, not a
+    field: no command line sets it."""
+
     preset: str = "quick"
     """smoke (seconds, for tests), quick (the make-train scale) or paper (the paper's scale)."""
     recipe: str = ""
@@ -65,6 +72,8 @@ class RunConfig:
 class TrainConfig(RunConfig):
     """``RunConfig`` and what every learning recipe adds: its action, episodes, evaluation
     seeds, threads, logger and resume."""
+
+    checkpoint_format: ClassVar[str | None] = CHECKPOINT_FORMAT
 
     residual: str = "joint"
     """What the action means: joint (RAG + residual), foothold (IK of RAG feet + offset, m),
