@@ -171,15 +171,16 @@ def expert_scores(run_dir: str, task: str) -> dict:
 
 def make_dataset(cfg: Config, experts: dict[str, str]):
     """The shared dataset (collected once): (buffer, manifest)."""
+    kind = "" if cfg.fault_kind == "stuck" else f"__{cfg.fault_kind}"  # stuck: the names of before
     directory = os.path.join(cfg.experts_dir, f"dataset__{cfg.robot}__{cfg.preset}__seed{cfg.expert_seed}"
-                                              f"__{cfg.episodes_per_task}ep")
+                                              f"__{cfg.episodes_per_task}ep{kind}")
     if not os.path.isfile(os.path.join(directory, dt_dataset.MANIFEST)):
         spec = RunSpec({**dataclasses.asdict(cfg), "eval_seconds": cfg.episode_seconds})
         started, episodes, per_task = time.perf_counter(), [], {}
         for i, (task, run_dir) in enumerate(tqdm(experts.items(), desc="dataset (experts)")):
             pieces, returns = expert_episodes(
                 os.path.join(run_dir, "checkpoints", "last.pt"), task, episodes=cfg.episodes_per_task,
-                config=spec.eval_env_config(), seed=1_000 * cfg.expert_seed + i)
+                config=spec.eval_env_config(), seed=1_000 * cfg.expert_seed + i, kind=cfg.fault_kind)
             for piece in pieces:
                 piece.set(keys.TASK_ID, torch.full((piece.shape[0], 1), i, dtype=torch.int64))
             episodes += pieces

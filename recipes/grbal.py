@@ -62,7 +62,7 @@ from pipeline.learn.validation import (  # noqa: E402
     ranged,
 )
 from pipeline.world.env_config import EnvConfig  # noqa: E402
-from pipeline.world.faults import level_for_progress, make_fault, sample_angle, task_joints  # noqa: E402
+from pipeline.world.faults import level_for_progress, task_fault  # noqa: E402
 from pipeline.world.robots import make_robot  # noqa: E402
 
 
@@ -142,10 +142,11 @@ def validate(cfg: Config) -> None:
     make_robot(cfg.robot, cfg.urdf)
 
 
-def round_faults(tasks: list[str], round_index: int, rounds: int, rng: np.random.Generator):
+def round_faults(tasks: list[str], round_index: int, rounds: int, rng: np.random.Generator,
+                 kind: str = "stuck"):
     """One fault per training task at the curriculum level of this round's share of training."""
     level = level_for_progress(round_index / rounds)
-    return [make_fault({j: sample_angle(j, level, rng) for j in task_joints(t)}) for t in tasks], level
+    return [task_fault(t, level, rng, kind) for t in tasks], level
 
 
 def main(cfg: Config) -> dict:
@@ -183,7 +184,7 @@ def main(cfg: Config) -> dict:
     bar = tqdm(total=cfg.rounds, initial=done_rounds, desc=f"{cfg.method} rounds", dynamic_ncols=True)
     for round_index in range(done_rounds, cfg.rounds):
         # Collect: one episode per training task with the current model (round 0: random).
-        faults, level = round_faults(tasks, round_index, cfg.rounds, rng)
+        faults, level = round_faults(tasks, round_index, cfg.rounds, rng, cfg.fault_kind)
         controller = make_controller(config, learner, env_config.target_vel, random=round_index == 0,
                                      record=True, seed=cfg.seed * 1_000 + round_index)
         with timer("collect"):

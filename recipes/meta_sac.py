@@ -268,7 +268,7 @@ def main(cfg: Config) -> dict:
                 if per_robot and cfg.use_context else ["FL"] * n)
     share_env = functools.partial(env_for_share, robot=robot, config=env_cfg, tasks=tasks, per_env=per_robot,
                                   ref_legs=ref_legs, seed=cfg.seed, level=0, residual=cfg.residual,
-                                  residual_bound=cfg.residual_bound)
+                                  residual_bound=cfg.residual_bound, fault_kind=cfg.fault_kind)
     legs = torch.tensor([LEGS.index(task_leg(t)) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 

@@ -12,23 +12,27 @@ from torchrl.envs import Transform
 
 from pipeline.world import keys
 from pipeline.world.faults import (
+    FAULT_KINDS,
     MAX_STUCK,
     NUM_LEVELS,
+    STUCK,
     Fault,
     FaultError,
     check_joint,
-    sample_angle,
+    task_fault,
     task_joints,
+    trainable_kinds,
 )
 from transforms.reset import reset_mask
 
 
 class FaultInjection(Transform):
-    """Locks joints at reset: a fixed ``fault``, or a task sampled from ``tasks``.
+    """Breaks joints at reset: a fixed ``fault``, or a task sampled from ``tasks``.
 
     A task is a joint name, joint names joined by ``+`` (``FL_hip+HR_knee``) or a tuple of
-    1..6 joint names; each stuck angle is drawn
-    from the curriculum ``level`` of Table IV (settable while training runs). The
+    1..6 joint names; its joints fail as fault ``kind`` (stuck: the paper's), each value drawn
+    from the kind's range at curriculum ``level`` (``FaultKind.training_range``; for stuck,
+    Table IV's angles; settable while training runs). The
     choice travels to the simulator in the reset tensordict (``keys.FAULT_KIND`` /
     ``keys.FAULT_VALUE``, read by the env); a fixed fault may be of any registered kind
     (``parse_faults(["FL_knee=free"])``). Every output carries ``task_id``, and the
@@ -39,7 +43,7 @@ class FaultInjection(Transform):
 
     def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (),
                  fault: Fault | Sequence[Fault] | None = None, level: int = 0, per_env: bool = False,
-                 seed: int | None = None):
+                 seed: int | None = None, kind: str = STUCK):
         super().__init__(in_keys=[], out_keys=[keys.TASK_ID])
         if fault is None and not tasks:
             raise FaultError("FaultInjection needs a task set or a fixed fault")
@@ -53,6 +57,12 @@ class FaultInjection(Transform):
                 check_joint(joint)
             if len(set(task)) != len(task):
                 raise FaultError(f"task {task} names a joint twice; valid: each joint at most once")
+        if kind not in FAULT_KINDS:
+            raise FaultError(f"unknown fault kind {kind!r}; valid choices: {', '.join(FAULT_KINDS)}")
+        if self.tasks and kind not in trainable_kinds():
+            raise FaultError(f"fault kind {kind!r} declares no training range; valid: "
+                             f"{', '.join(trainable_kinds())}")
+        self.kind = kind
         self.fixed = fault
         self.per_env = per_env
         self.set_level(level)
@@ -83,8 +93,7 @@ class FaultInjection(Transform):
             index = robot % len(self.tasks)
         else:
             index = int(self.rng.integers(len(self.tasks)))
-        task = self.tasks[index]
-        return Fault(task, tuple(sample_angle(j, self.level, self.rng) for j in task)), index
+        return task_fault(self.tasks[index], self.level, self.rng, self.kind), index
 
     def _reset_env_preprocess(self, tensordict: TensorDictBase | None) -> TensorDictBase:
         batch = self.parent.batch_size

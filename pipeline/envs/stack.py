@@ -48,7 +48,8 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
              level: int = 0, per_env: bool = False, noise: bool = True,
              residual: str = "joint", residual_bound: float = DEFAULT_RESIDUAL_BOUND,
              ref_leg: str | Sequence[str] = "FL",
-             gait_params: GaitParams | None = None, num_envs: int = 1, seed: int = 0) -> TransformedEnv:
+             gait_params: GaitParams | None = None, num_envs: int = 1, seed: int = 0,
+             fault_kind: str = "stuck") -> TransformedEnv:
     """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy.
 
     ``fault`` is one fault for every robot or a sequence with one per robot; ``ref_leg``
@@ -57,7 +58,8 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
     base = QuadrupedEnv(robot, config, num_envs=num_envs, seed=seed)
     if fault is None and not tasks:
         fault = Fault()  # healthy robot
-    transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, per_env=per_env, seed=seed)]
+    transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, per_env=per_env, seed=seed,
+                                 kind=fault_kind)]
     if noise:
         transforms.append(ObservationNoise(seed=seed))
     legs = [ref_leg] * num_envs if isinstance(ref_leg, str) else list(ref_leg)

@@ -33,9 +33,8 @@ from pipeline.world.faults import (
     CASES,
     NUM_LEVELS,
     case_fault,
-    make_fault,
     reference_leg_avoiding,
-    sample_angle,
+    task_fault,
     task_joints,
     task_leg,
 )
@@ -58,8 +57,7 @@ def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAG
     rng = np.random.default_rng(seed)
     locs, variances, names, predicted, raw = [], [], [], [], []
     for t, task in enumerate(tasks):
-        faults = [make_fault({j: sample_angle(j, NUM_LEVELS - 1, rng) for j in task_joints(task)})
-                  for _ in range(per_task)]
+        faults = [task_fault(task, NUM_LEVELS - 1, rng, spec.fault_kind) for _ in range(per_task)]
         _, controller = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed + t,
                                             true_legs=[task_leg(task)] * per_task, use_context=True)
         if controller.predicted is None:

@@ -12,7 +12,7 @@ from pipeline.learn.dt_dataset import returns_to_go
 from pipeline.learn.runspec import agent_from_checkpoint
 from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import NUM_LEVELS, make_fault, sample_angle, task_joints
+from pipeline.world.faults import NUM_LEVELS, task_fault
 
 
 class Recorder:
@@ -40,14 +40,13 @@ class Recorder:
 
 
 def expert_episodes(checkpoint: str, task: str, *, episodes: int, config: EnvConfig,
-                    seed: int) -> tuple[list[TensorDict], list[float]]:
+                    seed: int, kind: str = "stuck") -> tuple[list[TensorDict], list[float]]:
     """``episodes`` episodes of the expert in ``checkpoint`` on ``task``, one robot each, the
     stuck angles drawn from the curriculum's levels in turn (0, 1, .., 4, 0, ..); returns
     one TensorDict [steps] per episode and the episodes' returns."""
     agent, robot, spec = agent_from_checkpoint(checkpoint)
     rng = np.random.default_rng(seed)
-    faults = [make_fault({j: sample_angle(j, i % NUM_LEVELS, rng) for j in task_joints(task)})
-              for i in range(episodes)]
+    faults = [task_fault(task, i % NUM_LEVELS, rng, kind) for i in range(episodes)]
     out, recorder = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed, use_context=False,
                                         wrap=Recorder)
     observations, actions = torch.stack(recorder.observations, 1), torch.stack(recorder.actions, 1)

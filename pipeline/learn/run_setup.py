@@ -88,5 +88,9 @@ class TrainConfig(RunConfig):
     """The learner's torch intra-op threads; 0: min(2, CPU count), less one per collection worker."""
     logger: str = "wandb"
     """wandb (offline when no WANDB_API_KEY), csv or none."""
+    fault_kind: str = "stuck"
+    """The fault of the training episodes (a registered kind: stuck, the paper's, free or weak;
+    pipeline/world/faults/). Values come from the kind's range at the curriculum's level
+    (Table IV's angles for stuck). The evaluation keeps Fig. 3's stuck cases."""
     resume: str | None = None
     """A checkpoint of this recipe to continue from (weights, optimizer, counters, RNG)."""

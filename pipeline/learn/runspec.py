@@ -49,6 +49,11 @@ class RunSpec:
         return self.config.get("method", "Ref+MetaRL")
 
     @property
+    def fault_kind(self) -> str:
+        """The fault kind the run trained on (runs from before the field: stuck)."""
+        return self.config.get("fault_kind", "stuck")
+
+    @property
     def residual(self) -> str:
         return self.config.get("residual", "joint")
 

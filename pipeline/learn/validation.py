@@ -96,8 +96,11 @@ def check_numbers(cfg) -> None:
 
 
 def check_choices(cfg, choices: dict[str, tuple[str, ...]]) -> None:
-    """``ConfigError`` naming the first field of ``cfg`` whose value is not among its choices."""
-    for field, valid in choices.items():
+    """``ConfigError`` naming the first field of ``cfg`` whose value is not among its choices
+    (and a ``fault_kind`` that no registered kind can train on)."""
+    from pipeline.world.faults import trainable_kinds
+
+    for field, valid in {**choices, "fault_kind": trainable_kinds()}.items():
         if hasattr(cfg, field) and getattr(cfg, field) not in valid:
             raise ConfigError(f"unknown {field} {getattr(cfg, field)!r}; valid choices: {', '.join(valid)}")
 

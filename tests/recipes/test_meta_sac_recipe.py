@@ -211,3 +211,37 @@ def test_bad_experiment_or_terrain_is_one_clear_line(tmp_path, flags, problem, m
                            monkeypatch, capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1 and problem in err, err
     assert not any(tmp_path.iterdir())
+
+
+def test_a_fault_kind_registered_from_a_test_trains_in_a_smoke_run(tmp_path, monkeypatch):
+    """A new fault kind is one class plus its registry entry: training samples its values from
+    its own range and the simulator applies it, with no other edit."""
+    from pipeline.world.faults import FAULT_KINDS, FaultKind
+
+    applied = []
+
+    class Sticky(FaultKind):  # a motor with a fraction of its torque, from its own range
+        name, value_help = "sticky", "torque fraction"
+
+        def training_range(self, joint, level):
+            return (0.6, 0.9)
+
+        def apply(self, actuation, index, value):
+            applied.append((index, value))
+            actuation.torque_limit[index] *= value
+
+    monkeypatch.setitem(FAULT_KINDS, "sticky", Sticky())
+    out = _micro(tmp_path, "sticky", "--fault-kind", "sticky")
+    assert json.loads((Path(out["run_dir"]) / "config.json").read_text())["fault_kind"] == "sticky"
+    assert out["updates"] > 0 and applied
+    assert all(0.6 <= value <= 0.9 for _, value in applied)  # training episodes, drawn from its range
+    assert (Path(out["run_dir"]) / "results.json").is_file()
+
+
+def test_a_fault_kind_that_cannot_train_is_one_error_line(tmp_path, monkeypatch, capsys):
+    recipe = _recipe()
+    code, _, err = run_cli(recipe.cli, ["--preset", "smoke", "--fault-kind", "rusty", "--runs-dir",
+                                        str(tmp_path)], monkeypatch, capsys)
+    assert code == 2
+    assert err.strip().splitlines() == ["error: unknown fault_kind 'rusty'; valid choices: stuck, free, weak"]
+    assert not any(tmp_path.iterdir())

@@ -5,7 +5,7 @@ Kinds: ``stuck`` (locked at an angle, the paper's fault), ``free`` (no motor tor
 Table IV, Fig. 3's cases and the reference-leg rule.
 """
 
-from pipeline.world.faults.base import Actuation, FaultError, FaultKind
+from pipeline.world.faults.base import NUM_LEVELS, Actuation, FaultError, FaultKind
 from pipeline.world.faults.fault import (
     MAX_STUCK,
     STUCK,
@@ -16,24 +16,23 @@ from pipeline.world.faults.fault import (
     parse_faults,
     parse_stuck,
 )
-from pipeline.world.faults.registry import FAULT_KINDS, kind_code
+from pipeline.world.faults.registry import FAULT_KINDS, kind_code, trainable_kinds
+from pipeline.world.faults.stuck import CURRICULUM, curriculum_range
 from pipeline.world.faults.tasks import (
     CASES,
     COMBO_SEED,
-    CURRICULUM,
     DIAGONAL_TASKS,
     FORWARD_TASKS,
     FORWARD_TEST,
     FORWARD_TRAIN,
-    NUM_LEVELS,
     case_fault,
     combo_splits,
-    curriculum_range,
     joint_kind,
     level_for_progress,
     pair_tasks,
     reference_leg_avoiding,
     sample_angle,
+    task_fault,
     task_joints,
     task_leg,
     task_legs,
@@ -47,4 +46,4 @@ __all__ = ["CASES", "COMBO_SEED", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS",
            "FaultKind", "case_fault", "check_joint", "combo_splits", "check_stuck_only", "curriculum_range",
            "joint_kind", "kind_code", "level_for_progress", "make_fault", "parse_faults", "parse_stuck",
            "pair_tasks", "reference_leg_avoiding", "sample_angle", "task_joints", "task_leg", "task_legs",
-           "task_name", "uninjured_reference_leg"]
+           "task_fault", "task_name", "trainable_kinds", "uninjured_reference_leg"]

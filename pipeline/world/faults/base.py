@@ -36,10 +36,14 @@ class Actuation:
                    torque_limit=np.array(robot.torque_limit, dtype=np.float64))
 
 
+NUM_LEVELS = 5
+"""Curriculum levels (Table IV): level k during the k-th fifth of training, for every kind."""
+
+
 class FaultKind:
     """One way a joint's motor fails. A new kind is a subclass in its own file plus a
     ``FAULT_KINDS`` entry; the sim, the env, ``FaultInjection``, the gymnasium env and
-    the CLIs read the registry."""
+    the CLIs read the registry, and training samples its values from ``training_range``."""
 
     name: str = ""
     value_help: str = ""
@@ -57,6 +61,23 @@ class FaultKind:
 
     def apply(self, actuation: Actuation, index: int, value: float) -> None:
         raise NotImplementedError
+
+    def training_range(self, joint: str, level: int) -> tuple[float, float] | None:
+        """The (low, high) of this kind's value for ``joint`` at curriculum ``level`` (low ==
+        high: a fixed value); None: the kind cannot be trained on. A kind without a value
+        trains as it is."""
+        return None if self.value_help else (0.0, 0.0)
+
+    def training_value(self, joint: str, level: int, rng: np.random.Generator) -> float:
+        """A training episode's value: uniform over ``training_range`` (no draw when fixed)."""
+        if not 0 <= level < NUM_LEVELS:
+            raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
+        bounds = self.training_range(joint, level)
+        if bounds is None:
+            raise FaultError(f"fault kind {self.name!r} declares no training range; valid: a kind "
+                             "whose training_range gives one")
+        lo, hi = bounds
+        return float(lo if lo == hi else rng.uniform(lo, hi))
 
     def spec(self, joint: str, value: float) -> str:
         """The text that ``parse_faults`` reads back into this fault."""

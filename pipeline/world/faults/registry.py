@@ -15,6 +15,11 @@ FAULT_KINDS: dict[str, FaultKind] = {kind.name: kind for kind in (
 )}
 
 
+def trainable_kinds() -> tuple[str, ...]:
+    """The kinds a run can train on: those whose ``training_range`` gives a range."""
+    return tuple(name for name, kind in FAULT_KINDS.items() if kind.training_range("FL_knee", 0) is not None)
+
+
 def kind_code(name: str) -> int:
     """The ``keys.FAULT_KIND`` code of a registered kind (its place in ``FAULT_KINDS`` + 1)."""
     return list(FAULT_KINDS).index(name) + 1

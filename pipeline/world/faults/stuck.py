@@ -2,8 +2,23 @@
 
 from __future__ import annotations
 
-from pipeline.world.faults.base import Actuation, FaultError, FaultKind, finite_number
+from pipeline.world.faults.base import NUM_LEVELS, Actuation, FaultError, FaultKind, finite_number
 from pipeline.world.robots import JOINT_NAMES, RobotSpec
+
+# Table IV: per joint kind and level, a fixed angle or a (low, high) range.
+CURRICULUM = {
+    "ab": (0.0, (-0.1, 0.1), (-0.15, 0.15), (-0.2, 0.2), (-0.3, 0.2)),
+    "hip": (-0.9, (-1.0, -0.8), (-1.1, -0.7), (-1.2, -0.6), (-1.4, -0.6)),
+    "knee": (1.8, (1.7, 1.9), (1.7, 2.0), (1.7, 2.2), (1.7, 2.4)),
+}
+
+
+def curriculum_range(joint: str, level: int) -> tuple[float, float]:
+    """Table IV's stuck angles of ``joint`` at ``level`` as (low, high)."""
+    if not 0 <= level < NUM_LEVELS:
+        raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
+    v = CURRICULUM[joint.split("_")[1]][level]
+    return (v, v) if isinstance(v, float) else v
 
 
 class Stuck(FaultKind):
@@ -26,6 +41,9 @@ class Stuck(FaultKind):
         actuation.start_q[index] = value
         actuation.locked[index] = True
         actuation.driven[index] = False
+
+    def training_range(self, joint: str, level: int) -> tuple[float, float]:
+        return curriculum_range(joint, level)
 
     def spec(self, joint: str, value: float) -> str:
         return f"{joint}={value:g}"

@@ -1,4 +1,5 @@
-"""Task sets, the curriculum of Table IV, Fig. 3's evaluation cases and the reference-leg rule."""
+"""Task sets, a training episode's fault (``task_fault``), Fig. 3's evaluation cases and the
+reference-leg rule. Table IV's curriculum is the stuck kind's training range (``stuck.py``)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,9 @@ import itertools
 
 import numpy as np
 
-from pipeline.world.faults.base import FaultError
-from pipeline.world.faults.fault import MAX_STUCK, Fault, make_fault
+from pipeline.world.faults.base import NUM_LEVELS, FaultError
+from pipeline.world.faults.fault import MAX_STUCK, STUCK, Fault, make_fault
+from pipeline.world.faults.registry import FAULT_KINDS
 from pipeline.world.robots import JOINT_NAMES, LEGS
 
 FORWARD_TRAIN = ("FL_hip", "FL_knee", "FR_hip", "FR_knee")
@@ -20,14 +22,6 @@ COMBO_TRAIN, COMBO_TEST = 8, 8
 """Fig. 11's k-joint experiments: training and held-out task combinations per k."""
 COMBO_SEED = 0
 """The combinations are drawn once, with this seed, for every training seed of a k."""
-
-# Table IV: per joint kind and level, a fixed angle or a (low, high) range.
-CURRICULUM = {
-    "ab": (0.0, (-0.1, 0.1), (-0.15, 0.15), (-0.2, 0.2), (-0.3, 0.2)),
-    "hip": (-0.9, (-1.0, -0.8), (-1.1, -0.7), (-1.2, -0.6), (-1.4, -0.6)),
-    "knee": (1.8, (1.7, 1.9), (1.7, 2.0), (1.7, 2.2), (1.7, 2.4)),
-}
-NUM_LEVELS = 5
 
 # Fig. 3's two evaluation cases (READING-NOTES): the standing pose, and a bent one.
 CASES = {
@@ -78,16 +72,22 @@ def joint_kind(joint: str) -> str:
     return joint.split("_")[1]
 
 
-def curriculum_range(joint: str, level: int) -> tuple[float, float]:
-    if not 0 <= level < NUM_LEVELS:
-        raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
-    v = CURRICULUM[joint_kind(joint)][level]
-    return (v, v) if isinstance(v, float) else v
-
-
 def sample_angle(joint: str, level: int, rng: np.random.Generator) -> float:
-    lo, hi = curriculum_range(joint, level)
-    return float(lo if lo == hi else rng.uniform(lo, hi))
+    """A stuck angle of ``joint`` from Table IV's ``level``."""
+    return FAULT_KINDS[STUCK].training_value(joint, level, rng)
+
+
+def task_fault(task: str | tuple[str, ...], level: int, rng: np.random.Generator,
+               kind: str = STUCK) -> Fault:
+    """A training episode's fault: every joint of ``task`` failing as ``kind``, each value drawn
+    from the kind's range at curriculum ``level`` (``FaultKind.training_range``), joint after
+    joint."""
+    joints = task_joints(task) if isinstance(task, str) else tuple(task)
+    if kind not in FAULT_KINDS:
+        raise FaultError(f"unknown fault kind {kind!r}; valid choices: {', '.join(FAULT_KINDS)}")
+    fault_kind = FAULT_KINDS[kind]
+    values = tuple(fault_kind.training_value(j, level, rng) for j in joints)
+    return Fault(joints, values, (kind,) * len(joints))
 
 
 def level_for_progress(progress: float) -> int:

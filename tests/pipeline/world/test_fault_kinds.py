@@ -131,3 +131,56 @@ def test_applied_torque_is_zero_before_the_first_substep_of_an_episode():
     sim.reset(parse_faults(["FL_knee=free", "FR_hip=-1.0"]))  # 10 driven joints, none stepped yet
     assert np.array_equal(sim.applied_torque, np.zeros(12))
     sim.close()
+
+
+def test_task_fault_of_stuck_joints_draws_table_iv_as_before():
+    """Training's stuck faults are the kind's range: the same angles, in the same order, from
+    the same generator as the curriculum's own draw."""
+    import numpy as np
+
+    from pipeline.world.faults import curriculum_range, task_fault
+
+    for level in range(5):
+        got = task_fault("FL_knee+HR_hip", level, np.random.default_rng(7))
+        rng = np.random.default_rng(7)
+        expected = []
+        for joint in ("FL_knee", "HR_hip"):
+            lo, hi = curriculum_range(joint, level)
+            expected.append(float(lo if lo == hi else rng.uniform(lo, hi)))
+        assert got.kinds == ("stuck", "stuck") and got.values == tuple(expected)
+
+
+def test_every_trainable_kind_draws_inside_its_own_range():
+    import numpy as np
+
+    from pipeline.world.faults import FAULT_KINDS, task_fault, trainable_kinds
+
+    assert set(trainable_kinds()) == {"stuck", "free", "weak"}
+    rng = np.random.default_rng(0)
+    for name in trainable_kinds():
+        for level in range(5):
+            for _ in range(20):
+                fault = task_fault("HR_knee", level, rng, name)
+                lo, hi = FAULT_KINDS[name].training_range("HR_knee", level)
+                assert fault.kinds == (name,) and lo <= fault.values[0] <= hi
+    weak = [task_fault("HR_knee", 4, rng, "weak").values[0] for _ in range(200)]
+    assert min(weak) < 0.2 and max(weak) > 0.5  # the widest level spans its range
+
+
+def test_a_kind_without_a_training_range_is_refused_with_the_trainable_ones(monkeypatch):
+    import numpy as np
+    import pytest
+
+    from pipeline.world.faults import FAULT_KINDS, FaultError, FaultKind, task_fault
+
+    class Untrainable(FaultKind):
+        name, value_help = "untrainable", "a value"
+
+        def apply(self, actuation, index, value):
+            pass
+
+    monkeypatch.setitem(FAULT_KINDS, "untrainable", Untrainable())
+    with pytest.raises(FaultError, match="declares no training range"):
+        task_fault("FL_knee", 0, np.random.default_rng(0), "untrainable")
+    with pytest.raises(FaultError, match="valid choices: stuck, free, weak"):
+        task_fault("FL_knee", 0, np.random.default_rng(0), "rusty")
