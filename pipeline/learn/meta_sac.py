@@ -77,14 +77,14 @@ class _PaperSACLoss(SACLoss):
             dist = self.actor_network.get_dist(td)
         action, log_p = compute_rsample_log_prob(dist)
         td.set(self.tensor_keys.action, action, inplace=False)
-        td = self._vmap_qnetworkN0(td, self.target_qvalue_network_params)
-        min_q = self._target_min(td.get(self.tensor_keys.state_action_value).squeeze(-1))
+        td = self._vmap_qnetworkN0(td, self._target_nets())
+        min_q = td.get(self.tensor_keys.state_action_value).squeeze(-1).min(0)[0]
         target = (min_q - self._alpha * log_p).detach()
         return distance_loss(pred, target, loss_function=self.loss_function).mean(), {}
 
-    def _target_min(self, q: torch.Tensor) -> torch.Tensor:
-        """V's target Q from every Q net's value [num_q, B]: the twin minimum (eq. 5)."""
-        return q.min(0)[0]
+    def _target_nets(self):
+        """The target Q nets whose minimum is V's target: both twins (eq. 5)."""
+        return self.target_qvalue_network_params
 
 
 class _EnsembleSACLoss(_PaperSACLoss):
@@ -103,9 +103,12 @@ class _EnsembleSACLoss(_PaperSACLoss):
         td = self._vmap_qnetworkN0(tensordict, params)
         return td.get(self.tensor_keys.state_action_value).squeeze(-1)  # [num_q, B]
 
-    def _target_min(self, q: torch.Tensor) -> torch.Tensor:
-        subset = torch.randperm(q.shape[0], generator=self.subset_generator)[: self.sub_sample_len]
-        return q[subset].min(0)[0]
+    def _target_nets(self):
+        # Only the subset is evaluated: the other target nets' values were computed and dropped,
+        # 8 of 10 forward passes of V's target for nothing (the same values, at 1/5 the cost).
+        params = self.target_qvalue_network_params
+        subset = torch.randperm(self.num_qvalue_nets, generator=self.subset_generator)[: self.sub_sample_len]
+        return params[subset]
 
     def actor_loss(self, tensordict: TensorDictBase):
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
