@@ -165,7 +165,8 @@ def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[
     ``run_name``), with ``threads`` torch threads and the sync collector (0: the recipe's
     defaults); resumes from the run's last checkpoint when an earlier, killed attempt left one."""
     name = name or run_name(recipe, preset, seed)
-    cmd = [sys.executable, os.path.join(ROOT, "recipes", f"{recipe}.py"), "--preset", preset,
+    # By module name (from ROOT), as the method registry imports it: no path into recipes/.
+    cmd = [sys.executable, "-m", f"recipes.{recipe}", "--preset", preset,
            "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
     if recipe != "ref_only":
         # Runs that share the cores collect in their own process: a worker each would
