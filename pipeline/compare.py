@@ -19,7 +19,10 @@ each run's last checkpoint. Writes into DIR:
 * ``summary.md``: the headline table (mean over cells of the medians, with the seed
   spread of single-run means) and MELV by stuck-joint type;
 * ``inference.md`` and ``comparison.json["inference"]``: one policy step per method on
-  this CPU (Table V), measured in this run.
+  this CPU (Table V), measured in this run;
+* ``reliable.md``, ``reliable_profiles.png`` and ``comparison.json["reliable"]``: the field's
+  statistics (rliable): IQM with stratified bootstrap 95 % intervals over runs and cells,
+  the probability of improvement for each pair the paper compares, performance profiles.
 """
 
 from __future__ import annotations
@@ -68,8 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     except BAD_INPUT as err:
         return fail(err)
     print(format_summary(result))
-    print(f"wrote {args.out}/comparison.json, summary.md, fig3_bars.png, fig4_learning.png, fig6_boxes.png, "
-          "inference.md")
+    print(f"wrote {args.out}/comparison.json, summary.md, reliable.md, inference.md and the figures "
+          "(fig3_bars.png, fig4_learning.png, fig6_boxes.png, reliable_profiles.png)")
     return 0
 
 

@@ -231,6 +231,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     write when the runs mix settings outside their methods (``allow_mixed`` overrules fields)."""
     from pipeline.evaluation.fairness import check_one_setting
     from pipeline.evaluation.inference import inference_table
+    from pipeline.evaluation.reliable import reliable_markdown, reliable_stats
 
     runs = [load_run(d) for d in run_dirs]
     mixed = check_one_setting(runs, tuple(allow_mixed))
@@ -239,6 +240,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     splits, cases = _splits_and_cases(runs)
     result.update({"splits": splits, "cases": cases, "run_dirs": [project_relative(d) for d in run_dirs]})
     result["inference"] = inference_table(runs, calls=inference_calls)
+    result["reliable"] = reliable_stats(result)
     os.makedirs(out, exist_ok=True)
     for draw in FIGURES.values():
         draw(Comparison(runs, result), out)
@@ -246,6 +248,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
         f.write(inference_markdown(result["inference"]))
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write(summary_markdown(result))
+    with open(os.path.join(out, "reliable.md"), "w") as f:
+        f.write(reliable_markdown(result["reliable"], method_order(result["summary"])))
     tmp = os.path.join(out, "comparison.json.tmp")
     with open(tmp, "w") as f:
         json.dump(result, f, indent=2)

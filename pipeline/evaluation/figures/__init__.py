@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pipeline.evaluation.figures import fig3_bars, fig4_learning, fig6_boxes
+from pipeline.evaluation.figures import fig3_bars, fig4_learning, fig6_boxes, reliable_profiles
 
 
 @dataclass(frozen=True)
@@ -24,4 +24,5 @@ FIGURES: dict[str, Callable[[Comparison, str], str]] = {
     "fig3": fig3_bars.draw,
     "fig4": fig4_learning.draw,
     "fig6": fig6_boxes.draw,
+    "reliable": reliable_profiles.draw,
 }

@@ -1,0 +1,195 @@
+"""The field's statistics over a comparison, with rliable (Agarwal et al. 2021, "Deep RL at
+the edge of the statistical precipice").
+
+A method's scores on one split are a matrix [training runs, cells]: each cell one of Fig. 3's
+(stuck joint, case) pairs, each value the run's MELV (or MERP) there, already in [0, 1]. From
+them: the interquartile mean (IQM), median and mean with stratified bootstrap 95 % intervals
+(runs resampled within each cell), the probability that one method beats another on a cell
+(Mann-Whitney over runs, averaged over cells) with its interval, and performance profiles
+(the share of runs x cells above each score tau). An ordering counts as settled only where
+an interval says so: the IQM intervals apart, or the probability of improvement's interval
+above 0.5 (``settled``).
+
+rliable gives the point estimates (its ``aggregate_iqm``, ``probability_of_improvement`` and
+score distributions). The bootstrap is written here, vectorized over replicates: rliable
+resamples through ``arch`` in a Python loop per replicate, which took 12 minutes for one
+comparison's two splits at 2,000 replicates on this CPU; the same stratified resampling in
+numpy takes well under a second. ``tests/pipeline/evaluation/test_reliable.py`` holds the two
+to each other: the vectorized aggregates equal rliable's on every replicate, and the intervals
+agree with rliable's own bootstrap.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PAPER_PAIRS: tuple[tuple[str, str, str], ...] = (
+    ("Ref+MetaRL", "Ref+FullSAC", "MetaRL above FullSAC"),
+    ("Ref+FullSAC", "Ref+PartSAC", "FullSAC above PartSAC"),
+    ("Ref+MetaRL", "NoRef+MetaRL", "NoRef fails"),
+    ("Ref+MetaRL", "Foothold+MetaRL", "Foothold worst"),
+    ("Ref+MetaRL", "REDQ", "REDQ about half of MetaRL"),
+    ("Ref+MetaRL", "DT", "DT relatively poor"),
+    ("Ref+MetaRL", "GrBAL", "the model-based methods relatively poor"),
+    ("Ref+MetaRL", "FADM", "the model-based methods relatively poor"),
+    ("Ref+MetaRL", "ReBAL", "the model-based methods relatively poor"),
+    ("Ref+MetaRL", "Ref-Only", "the learned residual helps"),
+)
+"""(X, Y, the paper's claim): the pairs whose probability of improvement P(X > Y) is reported."""
+
+AGGREGATES = ("IQM", "median", "mean")
+TAUS = np.linspace(0.0, 1.0, 41)
+"""Performance profiles' score thresholds (MELV and MERP lie in [0, 1])."""
+
+
+def score_matrices(result: dict, split: str, metric: str = "MELV") -> dict[str, np.ndarray]:
+    """Per method, its [runs, cells] scores on ``split`` (cells: the split's tasks x cases, in
+    a fixed order; runs: those with a value in every cell)."""
+    cells = [(task, case) for task in result["splits"][split] for case in result["cases"]]
+    out = {}
+    for method in result["methods"]:
+        by_run: dict[str, dict] = {}
+        for r in result["records"]:
+            if r["method"] == method and r["split"] == split:
+                for run, value in zip(r["runs"], r[f"{metric}_values"]):
+                    by_run.setdefault(run, {})[(r["task"], r["case"])] = value
+        rows = [[values[c] for c in cells] for run, values in sorted(by_run.items())
+                if all(c in values for c in cells)]
+        if rows:
+            out[method] = np.asarray(rows, dtype=np.float64)
+    return out
+
+
+def stratified_resample(scores: np.ndarray, reps: int, rng: np.random.Generator) -> np.ndarray:
+    """[reps, runs, cells]: in each replicate and cell, the runs drawn with replacement (the
+    stratified bootstrap of rliable's ``StratifiedBootstrap``, tasks kept)."""
+    runs, cells = scores.shape
+    index = rng.integers(0, runs, size=(reps, runs, cells))
+    return scores[index, np.arange(cells)]
+
+
+def aggregates(samples: np.ndarray) -> np.ndarray:
+    """[..., len(AGGREGATES)] of [..., runs, cells], as rliable defines them: the IQM (a 25 %
+    trimmed mean over all runs x cells), the median and the mean of the cells' run means."""
+    from scipy import stats
+
+    flat = samples.reshape(*samples.shape[:-2], -1)
+    cell_means = samples.mean(-2)
+    return np.stack([stats.trim_mean(flat, 0.25, axis=-1), np.median(cell_means, -1),
+                     cell_means.mean(-1)], -1)
+
+
+def improvement_probability(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """P(X > Y) of [..., runs_x, cells] and [..., runs_y, cells]: per cell, the Mann-Whitney U
+    of X over Y divided by runs_x * runs_y (ties count half), averaged over cells, as rliable's
+    ``probability_of_improvement``."""
+    greater = (x[..., :, None, :] > y[..., None, :, :]).mean((-3, -2))
+    ties = (x[..., :, None, :] == y[..., None, :, :]).mean((-3, -2))
+    return (greater + 0.5 * ties).mean(-1)
+
+
+def _interval(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    low, high = np.percentile(samples, [2.5, 97.5], axis=0)
+    return low, high
+
+
+def interval_estimates(scores: dict[str, np.ndarray], *, reps: int = 2000, seed: int = 0) -> dict:
+    """Per method: each aggregate as [point, low, high] (95 %, percentile), and its runs and cells."""
+    from rliable import metrics
+
+    rng = np.random.default_rng(seed)
+    out = {}
+    for method, s in scores.items():
+        point = [metrics.aggregate_iqm(s), metrics.aggregate_median(s), metrics.aggregate_mean(s)]
+        low, high = _interval(aggregates(stratified_resample(s, reps, rng)))
+        out[method] = {**{name: [float(point[i]), float(low[i]), float(high[i])]
+                          for i, name in enumerate(AGGREGATES)},
+                       "runs": int(s.shape[0]), "cells": int(s.shape[1])}
+    return out
+
+
+def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS, *, reps: int = 2000,
+                seed: int = 0) -> list[dict]:
+    """P(X > Y) with its 95 % interval for each pair present in ``scores`` (X and Y resampled
+    independently, each stratified by cell)."""
+    from rliable import metrics
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for x, y, claim in pairs:
+        if x not in scores or y not in scores:
+            continue
+        point = float(metrics.probability_of_improvement(scores[x], scores[y]))
+        boot = improvement_probability(stratified_resample(scores[x], reps, rng),
+                                       stratified_resample(scores[y], reps, rng))
+        low, high = (float(v) for v in _interval(boot))
+        out.append({"x": x, "y": y, "claim": claim, "P": [point, low, high], "verdict": settled(low, high)})
+    return out
+
+
+def settled(low: float, high: float) -> str:
+    """The verdict on P(X > Y)'s interval: X above, Y above, or not settled at this budget."""
+    if low > 0.5:
+        return "X above"
+    if high < 0.5:
+        return "Y above"
+    return "inconclusive"
+
+
+def performance_profiles(scores: dict[str, np.ndarray], *, reps: int = 2000, seed: int = 0) -> dict:
+    """Per method: the share of its runs x cells above each of ``TAUS`` (rliable's score
+    distribution), with 95 % bands."""
+    from rliable import library
+
+    rng = np.random.default_rng(seed)
+    out = {}
+    for method, s in scores.items():
+        share = library.score_distributions(s, TAUS)
+        boot = (stratified_resample(s, reps, rng)[..., None] > TAUS).mean((1, 2))  # [reps, taus]
+        low, high = _interval(boot)
+        out[method] = {"share": [float(v) for v in share], "low": [float(v) for v in low],
+                       "high": [float(v) for v in high]}
+    return out
+
+
+def reliable_stats(result: dict, *, metric: str = "MELV", reps: int = 2000, seed: int = 0) -> dict:
+    """Everything above, per split: what ``pipeline.compare`` writes to ``reliable.json``."""
+    out = {"metric": metric, "reps": reps, "seed": seed, "taus": [float(t) for t in TAUS], "splits": {}}
+    for split in result["splits"]:
+        scores = score_matrices(result, split, metric)
+        out["splits"][split] = {"aggregates": interval_estimates(scores, reps=reps, seed=seed),
+                                "improvement": improvement(scores, reps=reps, seed=seed),
+                                "profiles": performance_profiles(scores, reps=reps, seed=seed)}
+    return out
+
+
+def reliable_markdown(stats: dict, order: list[str]) -> str:
+    """The IQM table (95 % intervals) per split, then P(X > Y) for the paper's pairs."""
+    splits = list(stats["splits"])
+    metric = stats["metric"]
+    lines = [f"## {metric}: interquartile mean over runs x cells, stratified bootstrap 95 % "
+             f"intervals ({stats['reps']} replicates; rliable)", "",
+             "| method | runs | " + " | ".join(f"{s} IQM [95 % CI]" for s in splits) + " |",
+             "|---|---|" + "---|" * len(splits)]
+    for method in order:
+        cells = [stats["splits"][s]["aggregates"].get(method) for s in splits]
+        if not any(cells):
+            continue
+        runs = max(c["runs"] for c in cells if c)
+        text = [f"{c['IQM'][0]:.3f} [{c['IQM'][1]:.3f}, {c['IQM'][2]:.3f}]" if c else "-" for c in cells]
+        lines.append(f"| {method} | {runs} | " + " | ".join(text) + " |")
+    lines += ["", f"## Probability of improvement P(X > Y) on {metric}, per cell over runs, "
+              "averaged over cells [95 % CI]", "",
+              "| X | Y | the paper's claim | " + " | ".join(f"{s} P [95 % CI]" for s in splits)
+              + " | " + " | ".join(f"{s} verdict" for s in splits) + " |",
+              "|---|---|---|" + "---|" * (2 * len(splits))]
+    pairs = {}
+    for s in splits:
+        for p in stats["splits"][s]["improvement"]:
+            pairs.setdefault((p["x"], p["y"], p["claim"]), {})[s] = p
+    for (x, y, claim), by_split in pairs.items():
+        ps = [f"{by_split[s]['P'][0]:.2f} [{by_split[s]['P'][1]:.2f}, {by_split[s]['P'][2]:.2f}]"
+              if s in by_split else "-" for s in splits]
+        verdicts = [by_split[s]["verdict"] if s in by_split else "-" for s in splits]
+        lines.append(f"| {x} | {y} | {claim} | " + " | ".join(ps) + " | " + " | ".join(verdicts) + " |")
+    return "\n".join(lines) + "\n"

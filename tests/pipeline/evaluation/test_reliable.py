@@ -1,0 +1,89 @@
+"""The comparison's statistics: the vectorized bootstrap against rliable's own, the verdicts,
+and the score matrices read from a comparison's records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.evaluation import reliable
+
+rliable_metrics = pytest.importorskip("rliable.metrics")
+
+
+def _scores(rng, runs=3, cells=8, shift=0.0, ties=False):
+    s = np.clip(rng.normal(0.6 + shift, 0.1, size=(runs, cells)), 0, 1)
+    return np.round(s, 1) if ties else s
+
+
+def test_vectorized_aggregates_equal_rliables_on_every_replicate():
+    rng = np.random.default_rng(0)
+    samples = reliable.stratified_resample(_scores(rng, runs=5), 20, rng)
+    got = reliable.aggregates(samples)
+    for replicate, row in zip(samples, got):
+        expected = [rliable_metrics.aggregate_iqm(replicate), rliable_metrics.aggregate_median(replicate),
+                    rliable_metrics.aggregate_mean(replicate)]
+        assert np.allclose(row, expected)
+
+
+@pytest.mark.parametrize("ties", [False, True])
+def test_vectorized_improvement_probability_equals_rliables(ties):
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        x, y = _scores(rng, runs=3, ties=ties), _scores(rng, runs=4, shift=0.05, ties=ties)
+        assert np.isclose(reliable.improvement_probability(x, y),
+                          rliable_metrics.probability_of_improvement(x, y))
+    same = _scores(rng)
+    assert reliable.improvement_probability(same, same) == pytest.approx(0.5)
+
+
+def test_stratified_resample_keeps_each_cells_own_runs():
+    scores = np.arange(12, dtype=float).reshape(3, 4)  # cell c holds c, 4 + c, 8 + c
+    samples = reliable.stratified_resample(scores, 50, np.random.default_rng(0))
+    assert samples.shape == (50, 3, 4)
+    for cell in range(4):
+        assert set(np.unique(samples[..., cell])) <= {cell, 4 + cell, 8 + cell}
+
+
+def test_intervals_agree_with_rliables_bootstrap():
+    from rliable import library
+
+    rng = np.random.default_rng(2)
+    scores = {"A": _scores(rng, runs=5)}
+    ours = reliable.interval_estimates(scores, reps=2000, seed=0)["A"]["IQM"]
+    _, theirs = library.get_interval_estimates(
+        scores, lambda s: np.array([rliable_metrics.aggregate_iqm(s)]), reps=500,
+        random_state=np.random.RandomState(0))
+    assert ours[1] == pytest.approx(theirs["A"][0, 0], abs=0.02)
+    assert ours[2] == pytest.approx(theirs["A"][1, 0], abs=0.02)
+    assert ours[1] < ours[0] < ours[2]
+
+
+def test_verdicts_follow_the_interval():
+    rng = np.random.default_rng(3)
+    far = {"Ref+MetaRL": _scores(rng, shift=0.3), "REDQ": _scores(rng)}
+    near = {"Ref+MetaRL": _scores(rng), "REDQ": _scores(rng)}
+    (clear,) = reliable.improvement(far, reps=500)
+    (unclear,) = reliable.improvement(near, reps=500)
+    assert clear["verdict"] == "X above" and clear["P"][1] > 0.5
+    assert unclear["verdict"] == "inconclusive" and unclear["P"][1] <= 0.5 <= unclear["P"][2]
+    assert reliable.settled(0.1, 0.4) == "Y above"
+    assert reliable.improvement(far, reps=500) == reliable.improvement(far, reps=500)  # seeded
+
+
+def _record(method, split, task, case, runs, values):
+    return {"method": method, "split": split, "task": task, "case": case, "runs": runs,
+            "MELV_values": values, "MERP_values": values}
+
+
+def test_score_matrices_are_runs_by_cells_of_one_split():
+    result = {"methods": ["A", "B"], "splits": {"test": ["HL_knee", "HR_knee"]},
+              "cases": {"one": {}, "two": {}}, "records": []}
+    for i, (task, case) in enumerate([(t, c) for t in ("HL_knee", "HR_knee") for c in ("one", "two")]):
+        result["records"].append(_record("A", "test", task, case, ["a1", "a0"], [1.0 + i, float(i)]))
+        result["records"].append(_record("B", "test", task, case, ["b0"], [0.5]))
+        result["records"].append(_record("A", "train", task, case, ["a0"], [9.0]))  # another split
+    result["records"].append(_record("B", "test", "HL_knee", "one", ["b1"], [0.7]))  # b1 lacks cells
+    scores = reliable.score_matrices(result, "test")
+    assert scores["A"].tolist() == [[0.0, 1.0, 2.0, 3.0], [1.0, 2.0, 3.0, 4.0]]  # runs sorted: a0, a1
+    assert scores["B"].tolist() == [[0.5] * 4]
