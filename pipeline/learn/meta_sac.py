@@ -142,10 +142,11 @@ class MetaSACLoss(nn.Module):
                  action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
                  recognizer_trains_encoder: bool = False, use_context: bool = True,
                  num_qvalue_nets: int = 2, sub_sample_len: int | None = None,
-                 loss_reductions: str = "mean"):
+                 loss_reductions: str = "mean", vmap_critics: bool = False):
         """``sub_sample_len``: REDQ's critic ensemble of ``num_qvalue_nets`` (``_EnsembleSACLoss``);
         None: the paper's twin critics, both in the minimum. ``loss_reductions``: one of
-        ``LOSS_REDUCTIONS``."""
+        ``LOSS_REDUCTIONS``. ``vmap_critics``: the Q nets in one vmapped call rather than a loop
+        (slower on CPU for 2 nets and for 10: ``pipeline.bench update``)."""
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
@@ -161,7 +162,7 @@ class MetaSACLoss(nn.Module):
                               fixed_alpha=fixed_alpha,
                               target_entropy=action_dim * (math.log(action_bound) - 1.0),
                               delay_actor=False, delay_qvalue=False, delay_value=True,
-                              deactivate_vmap=True)
+                              deactivate_vmap=not vmap_critics)
         self.sac.gamma = gamma
         if sub_sample_len is not None:
             self.sac.sub_sample_len = sub_sample_len

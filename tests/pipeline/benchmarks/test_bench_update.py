@@ -11,7 +11,7 @@ SMALL = AgentConfig(encoder_hidden=(16,), recognizer_hidden=(16,), actor_hidden=
 
 def test_bench_update_reports_each_sides_best_round():
     result = bench_update(tasks=2, batch=8, context=4, steps=2, rounds=2, config=SMALL, compile=False)
-    sides = {"plain", "project", "project_fused_adam", "project_meta_redq"}
+    sides = {"plain", "project", "project_fused_adam", "project_meta_redq", "project_meta_redq_vmap"}
     assert set(result["all_s"]) == sides
     for side, rounds in result["all_s"].items():  # every side timed the same rounds of the same steps
         assert len(rounds) == 2 and all(t > 0 for t in rounds), side

@@ -203,3 +203,14 @@ def test_pearl_reductions_sum_the_q_nets_and_the_tasks_kl(ensemble):
 def test_unknown_loss_reductions_is_refused():
     with pytest.raises(ValueError, match="valid: mean, pearl"):
         _loss(loss_reductions="sum")
+
+
+def test_vmapped_critics_compute_the_looped_losses():
+    batch, context, legs = _batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
+    out = {}
+    for vmap in (False, True):
+        _, loss = _loss(num_qvalue_nets=10, sub_sample_len=2, vmap_critics=vmap)
+        torch.manual_seed(1)
+        out[vmap] = loss(batch, context, legs)
+    for key in ("loss_qvalue", "loss_actor", "loss_value"):
+        assert torch.allclose(out[True][key], out[False][key], atol=1e-5), key
