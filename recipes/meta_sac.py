@@ -105,7 +105,8 @@ class Config(TrainConfig):
     """Ramp each command over the motor substeps, as the deploy loop does, instead of holding
     it (the paper's setting). A policy trained held lost 0.06 MELV deployed with the ramp."""
     total_frames: int = ranged(160_000, POSITIVE)
-    """Environment steps over all robots (at 80k the quick preset does not yet beat Ref-Only)."""
+    """Environment steps over all robots. Chosen on a test number: at 80k the test MELV was
+    still below Ref-Only's (0.235 against 0.256; docs/meta-sac.md)."""
     steps_per_phase: int = ranged(50, POSITIVE)
     """Per robot and round: steps with z from the prior, then as many with the posterior z."""
     updates_per_round: int = ranged(40, POSITIVE)
