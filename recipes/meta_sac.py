@@ -136,8 +136,10 @@ class Config(TrainConfig):
     settings below) it read 1,199 of 1,200 (results/encoder/README.md)."""
     recognizer_trains_encoder: bool = True
     """Let eq. (17)'s cross-entropy train the encoder too (a deviation: the paper trains the
-    recognizer on the encoder as the critic left it). With False, z stayed at the prior
-    (KL 0.001-0.03 nats) and the recognizer answered FL for every context."""
+    recognizer on the encoder as the critic left it). With False, the old settings kept z at
+    the prior (KL 0.0006-0.12 nats after the first 80 steps) and the recognizer answered FR for
+    every context; the current ones leave one live dimension and 38 % of fresh diagonal
+    contexts read right, against 99-100 % coupled (results/encoder/README.md)."""
     reward_scale: float = ranged(1.0, POSITIVE)
     """Multiplies the reward in the critic's target (PEARL: 5)."""
     loss_reductions: str = "mean"
