@@ -40,3 +40,37 @@ def test_registering_the_same_method_twice_is_a_no_op_and_a_clash_is_an_error(re
 
 def test_a_label_outside_the_registry_follows_the_registered_ones():
     assert method_order(["zzz", "Ref-Only"]) == ["Ref-Only", "zzz"]
+
+
+def test_a_method_registered_from_a_test_file_trains_compares_and_rolls_out(registry, micro_runs, tmp_path):
+    """A new model-free method is its config (and registration) alone: meta-SAC's main trains
+    it, compare tables, colours and times it, and rollout --policy runs its checkpoint."""
+    import dataclasses
+    import json
+    from pathlib import Path
+
+    from pipeline import rollout
+    from pipeline.cli import parse_config
+    from pipeline.evaluation.compare import compare
+    from recipes import meta_sac
+    from tests.conftest import MICRO
+
+    @dataclasses.dataclass
+    class Config(meta_sac.Config):
+        recipe: str = "test_method"
+        method: str = "Ref+TestMethod"
+        use_context: bool = False
+
+    register(Method.of(Config, color="olive", order=1.7))
+    cfg = parse_config(Config, meta_sac.PRESETS, [*MICRO, "--runs-dir", str(tmp_path), "--run-name", "mine"])
+    run = meta_sac.main(cfg)
+    baseline = micro_runs.get("ref_only")
+    result = compare([baseline["run_dir"], run["run_dir"]], str(tmp_path / "cmp"), inference_calls=3)
+    assert set(result["methods"]) == {"Ref-Only", "Ref+TestMethod"}
+    assert result["inference"]["Ref+TestMethod"]["step"] == "RAG + actor"
+    assert method_color("Ref+TestMethod") == "olive"
+    out = tmp_path / "roll"
+    ckpt = str(Path(run["run_dir"]) / "checkpoints" / "last.pt")
+    argv = ["--policy", ckpt, "--stuck", "HL_knee=2.1", "--seconds", "0.5", "--out", str(out)]
+    assert rollout.main(argv) == 0
+    assert json.loads((out / "metrics.json").read_text())["policy"] == "Ref+TestMethod"
