@@ -184,8 +184,12 @@ class Config(TrainConfig):
     """recognizer_contexts adaptation or both: rounds between two collections of fresh contexts."""
     adaptation_contexts_per_task: int = ranged(8, POSITIVE)
     """recognizer_contexts adaptation or both: contexts per task per collection, and per task in
-    each gradient step's cross-entropy (offline, distinct contexts per task decided accuracy:
-    10 -> 0.80, 50 -> 1.00)."""
+    each gradient step's cross-entropy unless adaptation_contexts_per_step says otherwise
+    (offline, distinct contexts per task decided accuracy: 10 -> 0.80, 50 -> 1.00)."""
+    adaptation_contexts_per_step: int = ranged(0, NON_NEGATIVE)
+    """recognizer_contexts adaptation or both: stored contexts per task in each gradient step's
+    cross-entropy; 0 takes adaptation_contexts_per_task (the default's 8 per task make an update
+    1.5x as long: 123 against 83 ms). Fewer per step keeps the store's variety at less cost."""
     adaptation_contexts_keep: int = ranged(0, NON_NEGATIVE)
     """recognizer_contexts adaptation or both: collections the store keeps per task, newest first; 0
     keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
@@ -344,7 +348,7 @@ def main(cfg: Config) -> dict:
                     extra = {}
                     if recognizer_store is not None and len(recognizer_store):
                         extra["recognizer_context"], extra["recognizer_legs"] = recognizer_store.sample(
-                            cfg.adaptation_contexts_per_task)
+                            cfg.adaptation_contexts_per_step or cfg.adaptation_contexts_per_task)
                         extra["recognizer_with_tasks"] = cfg.recognizer_contexts == "both"
                     losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates, **extra)
                     updates += 1

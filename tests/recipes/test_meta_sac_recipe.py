@@ -245,3 +245,21 @@ def test_a_fault_kind_that_cannot_train_is_one_error_line(tmp_path, monkeypatch,
     assert code == 2
     assert err.strip().splitlines() == ["error: unknown fault_kind 'rusty'; valid choices: stuck, free, weak"]
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("per_step, expected", [("0", 8), ("2", 2)])
+def test_adaptation_contexts_per_step_sets_the_cross_entropys_sample(tmp_path, monkeypatch, per_step,
+                                                                     expected):
+    from pipeline.learn.adaptation_contexts import AdaptationContexts
+
+    asked = []
+    original = AdaptationContexts.sample
+
+    def spy(self, per_task, generator=None):
+        asked.append(per_task)
+        return original(self, per_task, generator)
+
+    monkeypatch.setattr(AdaptationContexts, "sample", spy)
+    _micro(tmp_path, f"per-step-{per_step}", "--adaptation-contexts-per-step", per_step,
+           "--adaptation-contexts-per-task", "8")
+    assert asked and set(asked) == {expected}  # every gradient step, the same share of the store
