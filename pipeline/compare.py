@@ -22,7 +22,10 @@ each run's last checkpoint. Writes into DIR:
   this CPU (Table V), measured in this run;
 * ``reliable.md``, ``reliable_profiles.png`` and ``comparison.json["reliable"]``: the field's
   statistics (rliable): IQM with stratified bootstrap 95 % intervals over runs and cells,
-  the probability of improvement for each pair the paper compares, performance profiles.
+  the probability of improvement for each pair the paper compares, performance profiles;
+* ``claims.md`` and ``comparison.json["claims"]``: each of the paper's claims about these
+  methods with our figure and its interval, and holds, fails or inconclusive
+  (``pipeline/evaluation/claims.py``).
 """
 
 from __future__ import annotations
@@ -71,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     except BAD_INPUT as err:
         return fail(err)
     print(format_summary(result))
-    print(f"wrote {args.out}/comparison.json, summary.md, reliable.md, inference.md and the figures "
-          "(fig3_bars.png, fig4_learning.png, fig6_boxes.png, reliable_profiles.png)")
+    print(f"wrote {args.out}/comparison.json, summary.md, reliable.md, claims.md, inference.md and "
+          "the figures (fig3_bars.png, fig4_learning.png, fig6_boxes.png, reliable_profiles.png)")
     return 0
 
 

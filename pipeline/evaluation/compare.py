@@ -229,6 +229,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
             allow_mixed: tuple[str, ...] = ()) -> dict:
     """Aggregate the runs, draw every figure, write the summaries; ``BadInput`` before any
     write when the runs mix settings outside their methods (``allow_mixed`` overrules fields)."""
+    from pipeline.evaluation.claims import claims_markdown, judge_claims
     from pipeline.evaluation.fairness import check_one_setting
     from pipeline.evaluation.inference import inference_table
     from pipeline.evaluation.reliable import reliable_markdown, reliable_stats
@@ -241,6 +242,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     result.update({"splits": splits, "cases": cases, "run_dirs": [project_relative(d) for d in run_dirs]})
     result["inference"] = inference_table(runs, calls=inference_calls)
     result["reliable"] = reliable_stats(result)
+    result["claims"] = [c for split in splits for c in judge_claims(result, split)]
     os.makedirs(out, exist_ok=True)
     for draw in FIGURES.values():
         draw(Comparison(runs, result), out)
@@ -250,6 +252,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
         f.write(summary_markdown(result))
     with open(os.path.join(out, "reliable.md"), "w") as f:
         f.write(reliable_markdown(result["reliable"], method_order(result["summary"])))
+    with open(os.path.join(out, "claims.md"), "w") as f:
+        f.write(claims_markdown(result["claims"]))
     tmp = os.path.join(out, "comparison.json.tmp")
     with open(tmp, "w") as f:
         json.dump(result, f, indent=2)

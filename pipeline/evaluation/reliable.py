@@ -10,6 +10,11 @@ them: the interquartile mean (IQM), median and mean with stratified bootstrap 95
 an interval says so: the IQM intervals apart, or the probability of improvement's interval
 above 0.5 (``settled``).
 
+A caveat of the stratified bootstrap (rliable's, and ours): it resamples each cell's runs
+independently, so a run that is good in every cell (a lucky seed) counts as independent luck
+per cell, and with few runs the intervals are narrower than the seed-to-seed variation
+warrants. A verdict on 3 runs is weaker than its interval looks; the headline pair gets 5.
+
 rliable gives the point estimates (its ``aggregate_iqm``, ``probability_of_improvement`` and
 score distributions). The bootstrap is written here, vectorized over replicates: rliable
 resamples through ``arch`` in a Python loop per replicate, which took 12 minutes for one

@@ -1,0 +1,85 @@
+"""The claims table: each verdict follows its intervals (synthetic comparisons with a known
+answer), and a claim whose methods are missing is left out."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.evaluation import claims
+from pipeline.evaluation.reliable import reliable_stats
+
+pytest.importorskip("rliable")
+
+TASKS = ["HL_hip", "HL_knee", "HR_hip", "HR_knee"]
+CASES = {"one": {}, "two": {}}
+
+
+def _result(levels: dict[str, float], runs: int = 5, spread: float = 0.02, seed: int = 0,
+            spreads: dict[str, float] | None = None, cell_noise: float = 0.01) -> dict:
+    """A comparison whose method m scores about ``levels[m]`` in every test cell."""
+    rng = np.random.default_rng(seed)
+    records = []
+    for method, level in levels.items():
+        n = 1 if method == "Ref-Only" else runs
+        sd = (spreads or {}).get(method, spread)
+        run_offsets = rng.normal(0, sd, n)
+        for task in TASKS:
+            for case in CASES:
+                values = np.clip(level + run_offsets + rng.normal(0, cell_noise, n), 0, 1).tolist()
+                records.append({"method": method, "split": "test", "task": task, "case": case,
+                                "runs": [f"{method}-{i}" for i in range(n)], "MELV_values": values,
+                                "MERP_values": values})
+    result = {"methods": list(levels), "splits": {"test": TASKS}, "cases": CASES, "records": records}
+    result["reliable"] = reliable_stats(result, reps=500)
+    return result
+
+
+def _verdicts(result) -> dict[str, str]:
+    return {c["claim"]: c["verdict"] for c in claims.judge_claims(result, "test")}
+
+
+PAPER_LIKE = {"Ref-Only": 0.25, "Ref+MetaRL": 0.8, "Ref+FullSAC": 0.6, "Ref+PartSAC": 0.45,
+              "NoRef+MetaRL": 0.02, "Foothold+MetaRL": 0.1, "REDQ": 0.4, "DT": 0.5, "GrBAL": 0.3,
+              "FADM": 0.35, "ReBAL": 0.3}
+
+
+def test_a_comparison_like_the_papers_makes_every_level_claim_hold():
+    verdicts = _verdicts(_result(PAPER_LIKE))
+    for text, verdict in verdicts.items():
+        if "wider" not in text:
+            assert verdict == claims.HOLDS, text
+
+
+def test_reversed_orderings_fail():
+    reversed_levels = {**PAPER_LIKE, "Ref+MetaRL": 0.45, "Ref+PartSAC": 0.8, "REDQ": 0.9,
+                       "NoRef+MetaRL": 0.5, "DT": 0.95}
+    verdicts = _verdicts(_result(reversed_levels))
+    assert verdicts["MetaRL above FullSAC above PartSAC (the ablation order)"] == claims.FAILS
+    assert verdicts["REDQ reaches about half of MetaRL's MELV"] == claims.FAILS
+    assert verdicts["NoRef fails (no reference: the robot does not walk)"] == claims.FAILS
+    assert verdicts["The model-based methods and DT are relatively poor"] == claims.FAILS
+
+
+def test_equal_methods_are_inconclusive():
+    levels = {**PAPER_LIKE, "Ref+FullSAC": 0.8, "Ref+PartSAC": 0.8}
+    # Cells independent (no run offset shared across cells): the stratified bootstrap treats
+    # cells as independent, so with a shared offset an equal pair can look ordered.
+    verdicts = _verdicts(_result(levels, spread=0.0, cell_noise=0.05))
+    assert verdicts["MetaRL above FullSAC above PartSAC (the ablation order)"] == claims.INCONCLUSIVE
+
+
+def test_the_spread_claim_reads_the_runs_spread():
+    wide = _result(PAPER_LIKE, runs=8, spreads={"REDQ": 0.15, "Ref+MetaRL": 0.005})
+    narrow = _result(PAPER_LIKE, runs=8, spreads={"REDQ": 0.005, "Ref+MetaRL": 0.15})
+    text = "REDQ is wider over seeds than MetaRL"
+    assert _verdicts(wide)[text] == claims.HOLDS
+    assert _verdicts(narrow)[text] == claims.FAILS
+
+
+def test_a_claim_without_its_methods_is_left_out_and_the_table_lists_the_rest():
+    result = _result({"Ref-Only": 0.25, "Ref+MetaRL": 0.8, "NoRef+MetaRL": 0.02})
+    judged = claims.judge_claims(result, "test")
+    assert [c["claim"] for c in judged] == ["NoRef fails (no reference: the robot does not walk)"]
+    table = claims.claims_markdown(judged)
+    assert "**holds**" in table and table.count("\n") == 3
