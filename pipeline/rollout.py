@@ -51,6 +51,9 @@ def parse_args(argv: list[str] | None):
                         help="target direction rho (rad) relative to the start heading")
     parser.add_argument("--terrain", default="flat", choices=TERRAINS)
     parser.add_argument("--ref-leg", default="FL", choices=LEGS, help="the RAG's reference leg")
+    parser.add_argument("--onset", type=finite_float("onset"), default=None,
+                        help="seconds into the episode at which the fault strikes (a stuck joint "
+                             "locks where it is then); default: present from the start")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -66,10 +69,15 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
         raise CliError(f"speed {args.speed} m/s is out of range; valid: 0 to {MAX_SPEED} m/s")
     if not 0.0 < args.seconds <= 600.0:
         raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
+    if args.onset is not None and not 0.0 <= args.onset < args.seconds:
+        raise CliError(f"onset {args.onset} s is out of range; valid: 0 to less than --seconds "
+                       f"({args.seconds})")
+    if args.onset is not None and not fault.joints:
+        raise CliError("--onset needs a fault; valid: --stuck JOINT=ANGLE or --fault JOINT=KIND[:VALUE]")
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise CliError(f"--out {args.out} exists and is not a directory")
     config = EnvConfig(sim=SimConfig(terrain=args.terrain), episode_seconds=args.seconds,
-                       speed=args.speed, heading=args.heading)
+                       speed=args.speed, heading=args.heading, onset_seconds=args.onset)
     return robot, fault, config
 
 

@@ -76,6 +76,7 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
         td = step_mdp(td)
     rag = find_rag(env)
     legs = rag.reference_legs if rag is not None else [None] * n  # None: no RAG (NoRef)
+    struck = [(sim.fault, sim.onset_step) for sim in env.base_env.sims]  # a mid-episode onset's
     env.close()
     history = torch.stack(steps_td, -1)
     summaries = controller.summary() or [{}] * n
@@ -83,7 +84,10 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     for i in range(n):
         done = history[keys.NEXT, keys.DONE][i].reshape(-1)
         steps = int(done.nonzero()[0, 0]) + 1 if done.any() else done.numel()
-        data, metrics = _episode(history[i, :steps], faults[i], config)
+        fault, onset_step = struck[i] if config.onset_seconds is not None else (faults[i], None)
+        if config.onset_seconds is not None and onset_step is None:
+            fault = faults[i]  # the episode ended before the onset: the fault never struck
+        data, metrics = _episode(history[i, :steps], fault, config, onset_step)
         metrics["reference_leg"] = legs[i]
         if summaries[i]:
             metrics["adaptation"] = summaries[i]
@@ -97,11 +101,12 @@ def run_episode(robot: RobotSpec, fault: Fault, config: EnvConfig,
     return run_episodes(robot, [fault], config, **kwargs)[0]
 
 
-def _episode(td, fault: Fault, config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
+def _episode(td, fault: Fault, config: EnvConfig,
+             onset_step: int | None = None) -> tuple[dict[str, np.ndarray], dict]:
     """The rollout arrays and metrics of one robot's episode, ``td`` of shape [steps]."""
     nxt = td[keys.NEXT]
     arrays = {name: nxt[key].numpy() for name, key in STEP_ARRAYS.items()}
     arrays.update(q_ref=td[keys.Q_REF].numpy(), reward=nxt[keys.REWARD].numpy()[:, 0],
                   done=nxt[keys.DONE].numpy()[:, 0], terminated=nxt[keys.TERMINATED].numpy()[:, 0],
                   sim_unstable=nxt[keys.UNSTABLE].numpy()[:, 0])
-    return episode_record(arrays, td[keys.BASE_POS][0].numpy(), fault, config)
+    return episode_record(arrays, td[keys.BASE_POS][0].numpy(), fault, config, onset_step)

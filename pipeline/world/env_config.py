@@ -21,6 +21,9 @@ class EnvConfig:
     """Target speed v_d (m/s)."""
     heading: float = 0.0
     """Target direction rho relative to the start heading (rad), eqs. (14)-(15)."""
+    onset_seconds: float | None = None
+    """When the fault strikes (s into the episode; ``QuadrupedSim.reset``'s ``onset``): the
+    robot walks healthy until then, and a stuck joint locks where it is. None: from the start."""
 
     @property
     def max_steps(self) -> int:

@@ -23,9 +23,17 @@ STEP_ARRAYS = {
 """``rollout.npz`` name -> the state key it records after each control step."""
 
 
+ONSET_SETTLE_STEPS = 2
+"""Control steps after a mid-episode onset that ``stuck_max_error`` leaves out: the position
+motor stops a joint that was moving (it holds within 0.02 rad from the second step on)."""
+
+
 def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: Fault,
-                   config: EnvConfig) -> tuple[dict[str, np.ndarray], dict]:
+                   config: EnvConfig, onset_step: int | None = None) -> tuple[dict[str, np.ndarray], dict]:
     """``rollout.npz`` arrays and ``metrics.json`` entries of one episode.
+
+    ``onset_step``: the step at which ``fault`` (as it struck) began; before it the robot was
+    healthy, so the stuck joints' error counts from ``ONSET_SETTLE_STEPS`` after it.
 
     ``arrays`` holds, per control step, the ``STEP_ARRAYS`` names plus ``q_ref`` (the RAG's
     command for that step), ``reward``, ``done``, ``terminated`` and ``sim_unstable``.
@@ -39,7 +47,9 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
     data["foot_pos"] = data["foot_pos"].reshape(steps, 4, 3)
     metrics = episode_metrics(data["reward_terms"], config.max_steps)
     stuck = fault.stuck_mask
-    stuck_err = np.abs(data["q"][:, stuck] - fault.angle_vector[stuck]).max() if stuck.any() else 0.0
+    held = data["q"][0 if onset_step is None else onset_step + ONSET_SETTLE_STEPS:]
+    stuck_err = (np.abs(held[:, stuck] - fault.angle_vector[stuck]).max()
+                 if stuck.any() and len(held) else 0.0)
     metrics.update({
         "return": float(data["reward"].sum()),
         "steps": int(steps),
@@ -53,6 +63,10 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
         "stuck_max_error": float(stuck_err),
         "foot_clearance": swing_clearance(data["foot_pos"][..., 2], data["foot_contact"]),
     })
+    if config.onset_seconds is not None:
+        data["onset_step"] = np.array(-1 if onset_step is None else onset_step)
+        metrics.update({"onset_seconds": config.onset_seconds, "onset_step": onset_step,
+                        "struck": fault.specs() if onset_step is not None else []})
     return data, metrics
 
 

@@ -24,7 +24,7 @@ from pybullet_utils import bullet_client
 from pipeline.world import keys
 from pipeline.world.faults import Actuation, Fault
 from pipeline.world.rewards import RewardParams, reward_terms, total_reward
-from pipeline.world.robots import NUM_JOINTS, RobotSpec
+from pipeline.world.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
 
 TERRAINS = ("flat", "rough")
 STUCK_FORCE = 1000.0
@@ -73,7 +73,10 @@ class QuadrupedSim:
         self.robot, self.config, self.reward_params = robot, config, reward_params
         self.rng = np.random.default_rng(seed)
         self._build()
-        self.fault = Fault()
+        self.fault = self.episode_fault = Fault()
+        self._pending: tuple[Fault, float] | None = None
+        self.onset_step: int | None = None
+        self._steps = 0
         self._actuate(self.fault.actuation(robot))
         self.target_vel = np.zeros(2)
         self.target_yaw = 0.0
@@ -136,12 +139,22 @@ class QuadrupedSim:
                                          forces=[0.0] * NUM_JOINTS)
 
     # -- episode --------------------------------------------------------------------------
-    def reset(self, fault: Fault = Fault(), *, target_vel=(0.5, 0.0), target_yaw: float = 0.0):
-        """Place the robot standing, lock ``fault``'s joints, settle; return the first state."""
+    def reset(self, fault: Fault = Fault(), *, target_vel=(0.5, 0.0), target_yaw: float = 0.0,
+              onset: float | None = None):
+        """Place the robot standing, lock ``fault``'s joints, settle; return the first state.
+
+        With ``onset`` (seconds into the episode) the robot starts healthy and ``fault`` strikes
+        at the first control step at or after it (``strike``): a stuck joint then locks at the
+        angle it has at that moment, not at the fault's stated one (a locked motor stops where
+        it is). ``onset_step`` is that step's index once it has struck."""
         if self.broken:  # a blown-up world may keep NaNs through resets: start a new one
             self.close()
             self._build()
         p, robot = self.p, self.robot
+        self.episode_fault, self.onset_step = fault, None
+        self._pending = (fault, float(onset)) if onset is not None and fault.joints else None
+        if self._pending is not None:
+            fault = Fault()
         self.fault = fault
         self.target_vel = np.asarray(target_vel, dtype=np.float64)
         self.target_yaw = float(target_yaw)
@@ -164,6 +177,7 @@ class QuadrupedSim:
         for _ in range(int(self.config.settle_time * self.config.sim_hz)):
             self._substep(self.q_hold)
         self.t = 0.0
+        self._steps = 0
         out = self._state()
         out[keys.Q_CMD] = self.q_hold.copy()
         self._last_cmd = np.clip(self.q_hold, robot.joint_lower, robot.joint_upper)  # the ramp's start
@@ -195,6 +209,29 @@ class QuadrupedSim:
         self._tau = tau
         return float(np.abs(tau * dq[driven]).sum()) / self.config.sim_hz
 
+    def strike(self) -> Fault:
+        """The pending fault strikes now: stuck joints lock at their current angle (position
+        motors take them over), the others change as their kind says. Returns the fault as it
+        struck (stuck values: the angles at onset)."""
+        fault, _ = self._pending
+        self._pending = None
+        states = self._get_joint_states(self.body, self.joints)
+        q = self.robot.joint_sign * np.array([s[0] for s in states])
+        values = tuple(float(q[JOINT_NAMES.index(j)]) if k == "stuck" else v
+                       for j, v, k in zip(fault.joints, fault.values, fault.kinds))
+        struck = Fault(fault.joints, values, fault.kinds)
+        previous_q = self.q_hold
+        self._actuate(struck.actuation(self.robot))
+        self.q_hold = np.where(self.locked, self.q_hold, previous_q)
+        q_urdf = self.robot.to_urdf(self.q_hold)
+        for j, qj, lock in zip(self.joints, q_urdf, self.locked):
+            if lock:
+                self.p.setJointMotorControl2(self.body, j, pybullet.POSITION_CONTROL, targetPosition=qj,
+                                             targetVelocity=0.0, force=STUCK_FORCE, positionGain=1.0,
+                                             velocityGain=1.0)
+        self.fault, self.onset_step = struck, self._steps
+        return struck
+
     @property
     def applied_torque(self) -> np.ndarray:
         """(12,) the torque each motor applied in the last substep (N m, paper convention): 0 for
@@ -214,6 +251,9 @@ class QuadrupedSim:
         if len(rows) not in (1, repeat):
             raise ValueError(f"q_cmd has {len(rows)} rows; valid: 1 or action_repeat ({repeat})")
         rows = np.clip(rows, self.robot.joint_lower, self.robot.joint_upper)
+        if self._pending is not None and self.t >= self._pending[1] - 1e-9:
+            self.strike()
+        self._steps += 1
         target = rows[-1]
         if self.config.command_ramp and len(rows) == 1:
             rows = interpolate(self._last_cmd, target, repeat)

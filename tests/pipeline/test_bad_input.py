@@ -26,6 +26,8 @@ CASES = [
     (["--stuck", "FL_knee=free"], "--stuck takes JOINT=ANGLE", "--fault FL_knee=free"),
     (["--fault", "FL_knee=zap:1"], "unknown fault kind 'zap'", "stuck, free, weak"),
     (["--fault", "HR_hip=weak:2"], "out of range", "at most 1"),
+    (["--stuck", "HR_knee=2.1", "--onset", "12"], "onset 12.0 s is out of range", "less than --seconds"),
+    (["--onset", "3"], "--onset needs a fault", "--stuck JOINT=ANGLE"),
     (["--stuck", "FL_ab=0", "FL_hip=-0.9", "FL_knee=1.8", "--stuck", "FR_ab=0", "FR_hip=-0.9", "FR_knee=1.8",
       "--stuck", "HL_ab=0"], "7 stuck joints", "at most 6"),
 ]

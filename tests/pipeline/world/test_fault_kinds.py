@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from pipeline.world import keys
 from pipeline.world.faults import FAULT_KINDS, Fault, FaultError, parse_faults, parse_stuck
 from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import QuadrupedSim, SimConfig
@@ -184,3 +185,52 @@ def test_a_kind_without_a_training_range_is_refused_with_the_trainable_ones(monk
         task_fault("FL_knee", 0, np.random.default_rng(0), "untrainable")
     with pytest.raises(FaultError, match="valid choices: stuck, free, weak"):
         task_fault("FL_knee", 0, np.random.default_rng(0), "rusty")
+
+
+def test_a_fault_with_onset_strikes_mid_episode_and_locks_where_the_joint_is():
+    """Before onset the joint follows its command; at onset it stops at the angle it has then
+    (not the fault's stated one) and holds it; the other joints keep moving."""
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, SimConfig(settle_time=0.05))
+    knee = JOINT_NAMES.index("FL_knee")
+    sim.reset(parse_stuck(["FL_knee=2.4"]), onset=0.3)
+    assert not sim.locked.any() and sim.onset_step is None
+    angles = []
+    for k in range(40):
+        command = np.array(robot.standing_pose) + 0.3 * np.sin(k / 3.0)  # every joint moves
+        angles.append(sim.step(command)[keys.JOINT_POS][knee])
+    onset = sim.onset_step
+    assert onset == 15  # the first 50 Hz step at or after 0.3 s
+    assert np.ptp(angles[:onset]) > 0.2  # healthy before: the knee followed its command
+    struck = sim.fault.values[0]
+    assert sim.fault.kinds == ("stuck",) and abs(struck - 2.4) > 0.2  # locked where it was
+    assert np.max(np.abs(np.array(angles[onset + 2:]) - struck)) < 0.02  # and held there
+    assert sim.episode_fault.values == (2.4,)
+
+
+def test_without_onset_the_fault_is_there_from_the_start():
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, SimConfig(settle_time=0.05))
+    sim.reset(parse_stuck(["FL_knee=2.0"]))
+    assert sim.locked[JOINT_NAMES.index("FL_knee")] and sim.onset_step is None
+    sim.step(np.array(robot.standing_pose))
+    assert sim.onset_step is None and sim.fault.values == (2.0,)
+
+
+def test_rollout_with_onset_records_the_onset_and_the_fault_as_it_struck(tmp_path):
+    import json
+
+    from pipeline import rollout
+
+    out = tmp_path / "onset"
+    assert rollout.main(["--policy", "ref-only", "--stuck", "HR_knee=2.1", "--onset", "1", "--seconds", "2",
+                         "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["onset_step"] == 50 and metrics["onset_seconds"] == 1.0
+    (struck,) = metrics["struck"]
+    assert struck.startswith("HR_knee=") and struck != "HR_knee=2.1"  # where it was, not the stated angle
+    assert metrics["stuck_max_error"] < 0.02
+    data = np.load(out / "rollout.npz")
+    assert int(data["onset_step"]) == 50
+    knee = data["q"][:, JOINT_NAMES.index("HR_knee")]
+    assert np.ptp(knee[:50]) > 0.2 and np.ptp(knee[52:]) < 0.04
