@@ -32,7 +32,7 @@ from pipeline.evaluation.records import write_outputs
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import LEGS, RobotSpec, make_robot
-from pipeline.world.sim import TERRAINS, SimConfig
+from pipeline.world.sim import ONSET_LOCKS, TERRAINS, SimConfig
 
 POLICIES = ("ref-only",)
 MAX_SPEED = 1.5
@@ -54,6 +54,8 @@ def parse_args(argv: list[str] | None):
     parser.add_argument("--onset", type=finite_float("onset"), default=None,
                         help="seconds into the episode at which the fault strikes (a stuck joint "
                              "locks where it is then); default: present from the start")
+    parser.add_argument("--onset-lock", default="current", choices=ONSET_LOCKS,
+                        help="at onset a stuck joint locks where it is (current) or at its stated angle")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -77,7 +79,8 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise CliError(f"--out {args.out} exists and is not a directory")
     config = EnvConfig(sim=SimConfig(terrain=args.terrain), episode_seconds=args.seconds,
-                       speed=args.speed, heading=args.heading, onset_seconds=args.onset)
+                       speed=args.speed, heading=args.heading, onset_seconds=args.onset,
+                       onset_lock=args.onset_lock)
     return robot, fault, config
 
 

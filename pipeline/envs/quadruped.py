@@ -96,7 +96,8 @@ class QuadrupedEnv(EnvBase):
             sim = self.sims[i]
             fault = (Fault.from_arrays(tensordict[keys.FAULT_KIND][i].tolist(),
                                        tensordict[keys.FAULT_VALUE][i].tolist()) if has_fault else sim.fault)
-            state = sim.reset(fault, target_vel=self.config.target_vel, onset=self.config.onset_seconds)
+            state = sim.reset(fault, target_vel=self.config.target_vel, onset=self.config.onset_seconds,
+                              onset_lock=self.config.onset_lock)
             state.update(dict.fromkeys((keys.UNSTABLE, keys.TERMINATED, keys.TRUNCATED, keys.DONE), False))
             self._last[i] = state
             self._steps[i] = 0

@@ -24,6 +24,8 @@ class EnvConfig:
     onset_seconds: float | None = None
     """When the fault strikes (s into the episode; ``QuadrupedSim.reset``'s ``onset``): the
     robot walks healthy until then, and a stuck joint locks where it is. None: from the start."""
+    onset_lock: str = "current"
+    """current (a stuck joint locks at its angle at onset) or stated (at the fault's angle)."""
 
     @property
     def max_steps(self) -> int:

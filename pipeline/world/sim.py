@@ -28,6 +28,9 @@ from pipeline.world.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
 
 TERRAINS = ("flat", "rough")
 STUCK_FORCE = 1000.0
+ONSET_LOCKS = ("current", "stated")
+"""Where a stuck joint locks at a mid-episode onset: its angle then, or the fault's stated one
+(the position motor drives it there at STUCK_FORCE)."""
 """Force (N m) of the motor that holds a stuck joint; far above any leg torque."""
 CONTACT_FORCE = 1.0
 """Normal force (N) above which a foot counts as touching down."""
@@ -75,6 +78,7 @@ class QuadrupedSim:
         self._build()
         self.fault = self.episode_fault = Fault()
         self._pending: tuple[Fault, float] | None = None
+        self._onset_lock = "current"
         self.onset_step: int | None = None
         self._steps = 0
         self._actuate(self.fault.actuation(robot))
@@ -140,13 +144,17 @@ class QuadrupedSim:
 
     # -- episode --------------------------------------------------------------------------
     def reset(self, fault: Fault = Fault(), *, target_vel=(0.5, 0.0), target_yaw: float = 0.0,
-              onset: float | None = None):
+              onset: float | None = None, onset_lock: str = "current"):
         """Place the robot standing, lock ``fault``'s joints, settle; return the first state.
 
         With ``onset`` (seconds into the episode) the robot starts healthy and ``fault`` strikes
         at the first control step at or after it (``strike``): a stuck joint then locks at the
-        angle it has at that moment, not at the fault's stated one (a locked motor stops where
-        it is). ``onset_step`` is that step's index once it has struck."""
+        angle it has at that moment (``onset_lock`` current: a locked motor stops where it is)
+        or is driven to the fault's stated one (stated). ``onset_step`` is that step's index once
+        it has struck."""
+        if onset_lock not in ONSET_LOCKS:
+            raise ValueError(f"unknown onset_lock {onset_lock!r}; valid: {', '.join(ONSET_LOCKS)}")
+        self._onset_lock = onset_lock
         if self.broken:  # a blown-up world may keep NaNs through resets: start a new one
             self.close()
             self._build()
@@ -217,7 +225,8 @@ class QuadrupedSim:
         self._pending = None
         states = self._get_joint_states(self.body, self.joints)
         q = self.robot.joint_sign * np.array([s[0] for s in states])
-        values = tuple(float(q[JOINT_NAMES.index(j)]) if k == "stuck" else v
+        here = self._onset_lock == "current"
+        values = tuple(float(q[JOINT_NAMES.index(j)]) if k == "stuck" and here else v
                        for j, v, k in zip(fault.joints, fault.values, fault.kinds))
         struck = Fault(fault.joints, values, fault.kinds)
         previous_q = self.q_hold

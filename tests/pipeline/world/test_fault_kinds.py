@@ -234,3 +234,15 @@ def test_rollout_with_onset_records_the_onset_and_the_fault_as_it_struck(tmp_pat
     assert int(data["onset_step"]) == 50
     knee = data["q"][:, JOINT_NAMES.index("HR_knee")]
     assert np.ptp(knee[:50]) > 0.2 and np.ptp(knee[52:]) < 0.04
+
+
+def test_onset_lock_stated_drives_the_joint_to_the_faults_angle():
+    robot = make_robot("a1")
+    sim = QuadrupedSim(robot, SimConfig(settle_time=0.05))
+    knee = JOINT_NAMES.index("FL_knee")
+    sim.reset(parse_stuck(["FL_knee=2.2"]), onset=0.2, onset_lock="stated")
+    for _ in range(40):
+        state = sim.step(np.array(robot.standing_pose))
+    assert sim.fault.values == (2.2,) and abs(state[keys.JOINT_POS][knee] - 2.2) < 0.02
+    with pytest.raises(ValueError, match="valid: current, stated"):
+        sim.reset(parse_stuck(["FL_knee=2.2"]), onset=0.2, onset_lock="later")
