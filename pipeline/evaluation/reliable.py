@@ -17,8 +17,8 @@ warrants. A verdict on 3 runs is weaker than its interval looks; the headline pa
 
 rliable gives the point estimates (its ``aggregate_iqm``, ``probability_of_improvement`` and
 score distributions). The bootstrap is written here, vectorized over replicates: rliable
-resamples through ``arch`` in a Python loop per replicate, which took 12 minutes for one
-comparison's two splits at 2,000 replicates on this CPU; the same stratified resampling in
+resamples through ``arch`` in a Python loop per replicate, which took about 10 minutes for
+one comparison's two splits at 2,000 replicates on this CPU; the same stratified resampling in
 numpy takes well under a second. ``tests/pipeline/evaluation/test_reliable.py`` holds the two
 to each other: the vectorized aggregates equal rliable's on every replicate, and the intervals
 agree with rliable's own bootstrap.
