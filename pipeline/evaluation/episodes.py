@@ -76,7 +76,7 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
         td = step_mdp(td)
     rag = find_rag(env)
     legs = rag.reference_legs if rag is not None else [None] * n  # None: no RAG (NoRef)
-    struck = [(sim.fault, sim.onset_step) for sim in env.base_env.sims]  # a mid-episode onset's
+    struck = [(sim.fault, sim.onset_step) for sim in env.base_env.sims]  # onset_step None: no onset
     env.close()
     history = torch.stack(steps_td, -1)
     summaries = controller.summary() or [{}] * n
@@ -84,9 +84,10 @@ def run_episodes(robot: RobotSpec, faults: list[Fault], config: EnvConfig, *, re
     for i in range(n):
         done = history[keys.NEXT, keys.DONE][i].reshape(-1)
         steps = int(done.nonzero()[0, 0]) + 1 if done.any() else done.numel()
-        fault, onset_step = struck[i] if config.onset_seconds is not None else (faults[i], None)
-        if config.onset_seconds is not None and onset_step is None:
-            fault = faults[i]  # the episode ended before the onset: the fault never struck
+        # A fault that struck mid-episode is recorded as it struck; otherwise (no onset, or the
+        # episode ended before it) as asked.
+        struck_fault, onset_step = struck[i]
+        fault = struck_fault if onset_step is not None else faults[i]
         data, metrics = _episode(history[i, :steps], fault, config, onset_step)
         metrics["reference_leg"] = legs[i]
         if summaries[i]:

@@ -70,7 +70,7 @@ class SyncRounds:
         """(frames, the posterior phase for the round's statistics, its robots' indices)."""
         for task in range(self.n):  # Algorithm 1, line 4
             buffers.start_round(task)
-        use_context = self.round.starts_prior(0)
+        use_context = self.round.use_context
         if use_context:
             self.z_source.z.copy_(self.round.prior_z(self.n))
             if self.switch_prior:

@@ -28,10 +28,10 @@ from pipeline.world.robots import JOINT_NAMES, NUM_JOINTS, RobotSpec
 
 TERRAINS = ("flat", "rough")
 STUCK_FORCE = 1000.0
+"""Force (N m) of the motor that holds a stuck joint; far above any leg torque."""
 ONSET_LOCKS = ("current", "stated")
 """Where a stuck joint locks at a mid-episode onset: its angle then, or the fault's stated one
 (the position motor drives it there at STUCK_FORCE)."""
-"""Force (N m) of the motor that holds a stuck joint; far above any leg torque."""
 CONTACT_FORCE = 1.0
 """Normal force (N) above which a foot counts as touching down."""
 MAX_LIN_VEL = 50.0
@@ -80,7 +80,6 @@ class QuadrupedSim:
         self._pending: tuple[Fault, float] | None = None
         self._onset_lock = "current"
         self.onset_step: int | None = None
-        self._steps = 0
         self._actuate(self.fault.actuation(robot))
         self.target_vel = np.zeros(2)
         self.target_yaw = 0.0
@@ -177,15 +176,10 @@ class QuadrupedSim:
         unlocked = [j for j, lock in zip(self.joints, self.locked) if not lock]
         p.setJointMotorControlArray(self.body, unlocked, pybullet.VELOCITY_CONTROL,
                                     forces=[0.0] * len(unlocked))
-        for j, qj, lock in zip(self.joints, q_urdf, self.locked):
-            if lock:
-                p.setJointMotorControl2(self.body, j, pybullet.POSITION_CONTROL, targetPosition=qj,
-                                        targetVelocity=0.0, force=STUCK_FORCE, positionGain=1.0,
-                                        velocityGain=1.0)
+        self._hold_locked(q_urdf)
         for _ in range(int(self.config.settle_time * self.config.sim_hz)):
             self._substep(self.q_hold)
         self.t = 0.0
-        self._steps = 0
         out = self._state()
         out[keys.Q_CMD] = self.q_hold.copy()
         self._last_cmd = np.clip(self.q_hold, robot.joint_lower, robot.joint_upper)  # the ramp's start
@@ -232,14 +226,18 @@ class QuadrupedSim:
         previous_q = self.q_hold
         self._actuate(struck.actuation(self.robot))
         self.q_hold = np.where(self.locked, self.q_hold, previous_q)
-        q_urdf = self.robot.to_urdf(self.q_hold)
+        self._hold_locked(self.robot.to_urdf(self.q_hold))
+        self.fault = struck
+        self.onset_step = int(round(self.t / self.config.control_dt))  # the steps done before it
+        return struck
+
+    def _hold_locked(self, q_urdf: np.ndarray) -> None:
+        """A stiff position motor on every locked joint, at its angle in ``q_urdf``."""
         for j, qj, lock in zip(self.joints, q_urdf, self.locked):
             if lock:
                 self.p.setJointMotorControl2(self.body, j, pybullet.POSITION_CONTROL, targetPosition=qj,
                                              targetVelocity=0.0, force=STUCK_FORCE, positionGain=1.0,
                                              velocityGain=1.0)
-        self.fault, self.onset_step = struck, self._steps
-        return struck
 
     @property
     def applied_torque(self) -> np.ndarray:
@@ -262,7 +260,6 @@ class QuadrupedSim:
         rows = np.clip(rows, self.robot.joint_lower, self.robot.joint_upper)
         if self._pending is not None and self.t >= self._pending[1] - 1e-9:
             self.strike()
-        self._steps += 1
         target = rows[-1]
         if self.config.command_ramp and len(rows) == 1:
             rows = interpolate(self._last_cmd, target, repeat)
