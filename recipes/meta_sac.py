@@ -168,6 +168,14 @@ class Config(TrainConfig):
     """The RAG's reference leg while z comes from the prior: safe (each task's uninjured
     leg, known in training) or FL (as Algorithm 2 starts at test time, so the recognizer
     trains on contexts like those it reads there; the posterior phase keeps the safe leg)."""
+    latent_draw: str = "phase"
+    """When a round draws z (pipeline/learn/round.py): phase (from the prior for the first
+    steps_per_phase steps, then once from the posterior of the prior phase: PEARL's collection)
+    or step (Algorithm 1's line 7 read literally: at every step from the posterior of a context
+    of the round's transitions so far, from the prior at its first step; needs a worker collector)."""
+    context_phases: str = "both"
+    """What C_i, the critic's context, keeps of a round: both phases or the prior phase only
+    (PEARL's encoder buffer; the posterior phase then goes to B_i alone)."""
     adapt_steps: int = ranged(50, POSITIVE)
     """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
     checkpoint_every: int = ranged(20, POSITIVE)
@@ -294,7 +302,8 @@ def main(cfg: Config) -> dict:
                          steps_per_phase=cfg.steps_per_phase, context_batch_size=cfg.context_batch_size,
                          use_context=cfg.use_context, switch_prior=cfg.prior_reference == "FL",
                          ref_legs=ref_legs, learner_threads=threads, seed=cfg.seed,
-                         ray_address=cfg.ray_address)
+                         ray_address=cfg.ray_address, latent_draw=cfg.latent_draw,
+                         context_phases=cfg.context_phases)
 
     # Eq. (17)'s own contexts, when they are collected as Algorithm 2 collects them.
     keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None

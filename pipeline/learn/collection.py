@@ -52,10 +52,12 @@ class SyncRounds:
     """
 
     def __init__(self, env, agent, *, num_robots: int, steps: int, latent_dim: int, use_context: bool,
-                 context_batch_size: int, switch_prior: bool = False, ref_legs: list[str] | None = None):
+                 context_batch_size: int, switch_prior: bool = False, ref_legs: list[str] | None = None,
+                 context_phases: str = "both"):
         self.agent, self.n = agent, num_robots
         self.round = Algorithm1Round(latent_dim=latent_dim, steps_per_phase=steps,
-                                     context_batch_size=context_batch_size, use_context=use_context)
+                                     context_batch_size=context_batch_size, use_context=use_context,
+                                     context_phases=context_phases)
         self.switch_prior, self.ref_legs = switch_prior, ref_legs
         self.curriculum, self.rag = find_transform(env, FaultInjection), find_rag(env)
         self.z_source = ZSource(num_robots, latent_dim)
@@ -83,7 +85,7 @@ class SyncRounds:
             context = self.round.context(context_vector(prior))
             self.z_source.z.copy_(self.round.posterior_z(self.agent.posterior, context))
         data = next(self._batches)
-        store_round(data, buffers)
+        store_round(data, buffers, to_context=self.round.context_keeps_posterior)
         return prior.numel() + data.numel(), data, list(range(self.n))
 
     def publish(self) -> None:
@@ -116,19 +118,23 @@ same on Ray actors (TorchRL's RayCollector), on a local instance or a cluster.""
 def make_rounds(kind: str, make_share_env, agent, *, num_robots: int, num_workers: int = 1,
                 steps_per_phase: int, context_batch_size: int, use_context: bool,
                 switch_prior: bool = False, ref_legs: list[str] | None = None,
-                learner_threads: int = 1, seed: int = 0, ray_address: str | None = None):
+                learner_threads: int = 1, seed: int = 0, ray_address: str | None = None,
+                latent_draw: str = "phase", context_phases: str = "both"):
     """The round source of collector ``kind`` (one of ``COLLECTORS``); ``make_share_env(share)``
-    builds the env of a ``range`` of robots."""
+    builds the env of a ``range`` of robots. ``latent_draw`` and ``context_phases``:
+    ``pipeline.learn.round`` (``step`` needs workers: the sync loop runs phase by phase)."""
     latent_dim = agent.config.latent_dim
     if kind == "sync":
+        if latent_draw != "phase":
+            raise ValueError(f"latent_draw {latent_draw} needs a worker collector; valid: multiprocess, ray")
         return SyncRounds(make_share_env(range(num_robots)), agent, num_robots=num_robots,
                           steps=steps_per_phase, latent_dim=latent_dim, use_context=use_context,
                           context_batch_size=context_batch_size, switch_prior=switch_prior,
-                          ref_legs=ref_legs)
+                          ref_legs=ref_legs, context_phases=context_phases)
     from pipeline.learn.workers import WorkerRounds  # multiprocessing and Ray load only when asked for
 
     return WorkerRounds(kind, make_share_env, agent.actor, agent.encoder, num_robots=num_robots,
                         num_workers=num_workers, steps_per_phase=steps_per_phase,
                         context_batch_size=context_batch_size, latent_dim=latent_dim,
                         use_context=use_context, learner_threads=learner_threads, seed=seed,
-                        ray_address=ray_address)
+                        ray_address=ray_address, latent_draw=latent_draw, context_phases=context_phases)

@@ -8,6 +8,16 @@ context z stays 0. ``SyncRounds`` (``pipeline.learn.collection``) applies these 
 between its two phase batches in this process; ``RoundLatent`` (``pipeline.learn.workers``)
 applies them step by step inside a worker's policy. ``generator`` is None for the sync loop
 (torch's stream, as the reference runs drew it) and a per-worker generator in workers.
+
+Two variants, for the encoder issue's controlled runs (``results/encoder/README.md``):
+
+- ``latent_draw`` ``step`` reads Algorithm 1's line 7 literally: at every step t > 0, z is a
+  fresh draw from the posterior of a context drawn from the round's transitions before t (C_i
+  so far); at t = 0, when C_i is empty, from the prior. Only the worker collectors run it: their
+  policy runs step by step, the single-process loop's phase by phase.
+- ``context_phases`` ``prior`` keeps only the prior phase in C_i (PEARL's encoder buffer keeps
+  only the data collected with z from the prior), so the critic's z and the step draws read
+  contexts of the prior phase; the posterior phase goes to B_i alone.
 """
 
 from __future__ import annotations
@@ -16,14 +26,28 @@ from collections.abc import Callable
 
 import torch
 
+LATENT_DRAWS = ("phase", "step")
+"""When z is drawn: once per phase (PEARL's collection, the default) or at every step (Algorithm 1)."""
+CONTEXT_PHASES = ("both", "prior")
+"""What C_i keeps of a round: both phases (the default) or the prior phase only (PEARL)."""
+
 
 class Algorithm1Round:
-    """The round's schedule and its two draws of z."""
+    """The round's schedule and its draws of z."""
 
     def __init__(self, *, latent_dim: int, steps_per_phase: int, context_batch_size: int,
-                 use_context: bool = True):
+                 use_context: bool = True, latent_draw: str = "phase", context_phases: str = "both"):
+        if latent_draw not in LATENT_DRAWS or context_phases not in CONTEXT_PHASES:
+            raise ValueError(f"latent_draw {latent_draw!r} / context_phases {context_phases!r}; valid: "
+                             f"{', '.join(LATENT_DRAWS)} / {', '.join(CONTEXT_PHASES)}")
         self.latent_dim, self.steps_per_phase = latent_dim, steps_per_phase
         self.context_batch_size, self.use_context = context_batch_size, use_context
+        self.latent_draw, self.context_phases = latent_draw, context_phases
+
+    @property
+    def context_keeps_posterior(self) -> bool:
+        """Whether C_i keeps the posterior phase's transitions too."""
+        return self.context_phases == "both"
 
     @property
     def steps(self) -> int:
@@ -35,8 +59,18 @@ class Algorithm1Round:
         return self.use_context and step == 0
 
     def starts_posterior(self, step: int) -> bool:
-        """Whether round step ``step`` draws z from the posterior of the prior phase."""
+        """Whether round step ``step`` draws z from the posterior: of the prior phase at the
+        second phase's first step, or (``latent_draw`` step) of C_i so far at every step > 0."""
+        if self.latent_draw == "step":
+            return self.use_context and 0 < step < self.steps
         return self.use_context and step == self.steps_per_phase
+
+    def context_steps(self, step: int) -> int:
+        """How many of the round's first transitions the posterior at ``step`` draws from:
+        those C_i holds then."""
+        if self.latent_draw == "phase":
+            return self.steps_per_phase
+        return step if self.context_keeps_posterior else min(step, self.steps_per_phase)
 
     def prior_z(self, robots: int, generator: torch.Generator | None = None) -> torch.Tensor:
         if not self.use_context:

@@ -113,6 +113,7 @@ def validate_config(cfg) -> None:
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
     from pipeline.learn.meta_sac import LOSS_REDUCTIONS
+    from pipeline.learn.round import CONTEXT_PHASES, LATENT_DRAWS
     from pipeline.learn.update import ADAM_KINDS
     from pipeline.world.sim import TERRAINS
 
@@ -121,7 +122,8 @@ def validate_config(cfg) -> None:
                         "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
                         "encoder_inputs": ENCODER_INPUTS, "loss_reductions": LOSS_REDUCTIONS,
-                        "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS})
+                        "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS,
+                        "latent_draw": LATENT_DRAWS, "context_phases": CONTEXT_PHASES})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
@@ -143,6 +145,9 @@ def validate_config(cfg) -> None:
         raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs a robot per task; valid: "
                           "--task-sampling per_robot, or --recognizer-contexts buffer")
     workers = getattr(cfg, "collector", "sync") != "sync"
+    if not workers and getattr(cfg, "latent_draw", "phase") == "step":
+        raise ConfigError("latent_draw step draws z inside the collection workers; valid: --collector "
+                          "multiprocess or ray with --latent-draw step, or --latent-draw phase")
     if workers and prior_fl:
         raise ConfigError("prior_reference FL switches the RAG's leg from this process; valid: "
                           "--collector sync with --prior-reference FL, or --prior-reference safe")

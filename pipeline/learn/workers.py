@@ -37,22 +37,24 @@ class RoundLatent(TensorDictModuleBase):
     """A worker's z for Algorithm 1's round (``pipeline.learn.round``), and the curriculum
     level for its env.
 
-    Over the prior phase it records the round's transitions (``keys.LAST_TRANSITION``), which
-    is what C_i holds when the learner's loop draws the posterior; the round's rules draw z
-    from them with this worker's own generator. The encoder is a submodule and ``level`` a
-    buffer, so both travel with the policy's weights.
+    It records the round's transitions (``keys.LAST_TRANSITION``) as they come, which is what
+    C_i holds when the learner's loop draws the posterior; the round's rules draw z from the
+    first ``context_steps`` of them with this worker's own generator. The encoder is a
+    submodule and ``level`` a buffer, so both travel with the policy's weights.
     """
 
     in_keys = [keys.ROUND_STEP, keys.LAST_TRANSITION, keys.ROBOT]
     out_keys = [keys.Z, keys.CURRICULUM_LEVEL]
 
     def __init__(self, encoder: torch.nn.Module, *, latent_dim: int, steps_per_phase: int,
-                 context_batch_size: int, use_context: bool = True, seed: int = 0):
+                 context_batch_size: int, use_context: bool = True, seed: int = 0,
+                 latent_draw: str = "phase", context_phases: str = "both"):
         super().__init__()
         self.encoder = encoder
         self.register_buffer("level", torch.zeros((), dtype=torch.int64))
         self.round = Algorithm1Round(latent_dim=latent_dim, steps_per_phase=steps_per_phase,
-                                     context_batch_size=context_batch_size, use_context=use_context)
+                                     context_batch_size=context_batch_size, use_context=use_context,
+                                     latent_draw=latent_draw, context_phases=context_phases)
         self.seed = seed
         self._clear()
 
@@ -69,18 +71,18 @@ class RoundLatent(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         step = int(tensordict[keys.ROUND_STEP].reshape(-1)[0])
         last = tensordict[keys.LAST_TRANSITION]
-        n, phase = last.shape[0], self.round.steps_per_phase
+        n = last.shape[0]
         if self._records is None or self._records.shape[0] != n:
             first_robot = int(tensordict[keys.ROBOT].reshape(-1)[0])
             self._generator = torch.Generator().manual_seed(self.seed * 1000 + first_robot)
-            self._records = torch.zeros(n, phase, last.shape[-1])
+            self._records = torch.zeros(n, self.round.steps, last.shape[-1])
             self._z = torch.zeros(n, self.round.latent_dim)
-        if 0 < step <= phase:  # the prior phase's transition step - 1
+        if step > 0:  # the round's transition step - 1
             self._records[:, step - 1] = last
         if self.round.starts_prior(step):
             self._z = self.round.prior_z(n, self._generator)
         elif self.round.starts_posterior(step):
-            context = self.round.context(self._records, self._generator)
+            context = self.round.context(self._records[:, :self.round.context_steps(step)], self._generator)
             self._z = self.round.posterior_z(self.encoder, context, self._generator)
         tensordict.set(keys.Z, self._z.clone())
         return tensordict.set(keys.CURRICULUM_LEVEL, self.level.expand(n, 1).clone())
@@ -134,11 +136,13 @@ class WorkerRounds:
 
     def __init__(self, kind: str, make_env, actor, encoder, *, num_robots: int, num_workers: int,
                  steps_per_phase: int, context_batch_size: int, latent_dim: int, use_context: bool,
-                 learner_threads: int, seed: int = 0, ray_address: str | None = None):
+                 learner_threads: int, seed: int = 0, ray_address: str | None = None,
+                 latent_draw: str = "phase", context_phases: str = "both"):
         self.kind = kind
         self.shares = chunks(num_robots, num_workers)
         self.latent = RoundLatent(encoder, latent_dim=latent_dim, steps_per_phase=steps_per_phase,
-                                  context_batch_size=context_batch_size, use_context=use_context, seed=seed)
+                                  context_batch_size=context_batch_size, use_context=use_context, seed=seed,
+                                  latent_draw=latent_draw, context_phases=context_phases)
         steps_per_round = self.latent.round.steps
         self.policy = TensorDictSequential(self.latent, actor)
         env_fns = [functools.partial(_worker_env, functools.partial(make_env, share),
@@ -172,10 +176,15 @@ class WorkerRounds:
             self._check_workers()
             raise CollectorError(f"a {self.kind} collection worker failed: {_one_line(err)}") from None
         robots = [int(r) for r in data[keys.ROBOT][:, 0]]
+        half = data.shape[1] // 2
         for row, robot in enumerate(robots):
             buffers.start_round(robot)
-            buffers.extend(robot, data[row])
-        return data.numel(), data[:, data.shape[1] // 2:], robots
+            if self.latent.round.context_keeps_posterior:
+                buffers.extend(robot, data[row])
+            else:  # the same writes in two parts: C_i takes the prior phase only
+                buffers.extend(robot, data[row, :half])
+                buffers.extend(robot, data[row, half:], to_context=False)
+        return data.numel(), data[:, half:], robots
 
     def publish(self) -> None:
         """Send the learner's weights and curriculum level; workers pick them up at once.

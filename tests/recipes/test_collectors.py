@@ -27,6 +27,10 @@ RECIPE = ROOT / "recipes" / "meta_sac.py"
     (["--collector", "multiprocess", "--num-workers", "3"], "valid num-workers: 1, 2, 4"),
     (["--collector", "multiprocess", "--prior-reference", "FL"],
      "--collector sync with --prior-reference FL"),
+    (["--collector", "sync", "--latent-draw", "step"],
+     "--collector multiprocess or ray with --latent-draw step"),
+    (["--latent-draw", "episode"], "unknown latent_draw 'episode'; valid choices: phase, step"),
+    (["--context-phases", "posterior"], "unknown context_phases 'posterior'; valid choices: both, prior"),
 ])
 def test_bad_collector_settings_get_one_error_line(tmp_path, args, expected, monkeypatch, capsys):
     code, _, err = run_cli(_recipe().cli, ["--preset", "smoke", "--runs-dir", str(tmp_path), *args],

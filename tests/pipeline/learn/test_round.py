@@ -3,6 +3,7 @@ context buffers' sampler draws it (so the sync loop's runs stay bit-identical)."
 
 from __future__ import annotations
 
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -13,9 +14,9 @@ from pipeline.world import keys
 ROBOTS, STEPS, CONTEXT = 3, 7, 5
 
 
-def _round(use_context=True):
+def _round(use_context=True, **variant):
     return Algorithm1Round(latent_dim=4, steps_per_phase=STEPS, context_batch_size=CONTEXT,
-                           use_context=use_context)
+                           use_context=use_context, **variant)
 
 
 def _phase_batch() -> TensorDict:
@@ -36,6 +37,22 @@ def test_schedule_prior_at_the_first_step_posterior_at_the_second_phase():
     without = _round(use_context=False)
     assert not any(without.starts_prior(t) or without.starts_posterior(t) for t in range(rule.steps))
     assert without.prior_z(ROBOTS).abs().sum() == 0
+
+
+def test_step_draws_read_c_i_so_far():
+    """Algorithm 1, line 7: a posterior draw at every step after the first, from the transitions
+    C_i holds by then (with context_phases prior, never past the prior phase)."""
+    both = _round(latent_draw="step")
+    assert [t for t in range(both.steps) if both.starts_prior(t)] == [0]
+    assert [t for t in range(both.steps) if both.starts_posterior(t)] == list(range(1, 2 * STEPS))
+    assert [both.context_steps(t) for t in (1, STEPS, 2 * STEPS - 1)] == [1, STEPS, 2 * STEPS - 1]
+    prior_only = _round(latent_draw="step", context_phases="prior")
+    assert [prior_only.context_steps(t) for t in (1, STEPS, 2 * STEPS - 1)] == [1, STEPS, STEPS]
+    assert both.context_keeps_posterior and not prior_only.context_keeps_posterior
+    phase = _round()  # the default: the whole prior phase, at the second phase's first step
+    assert phase.context_steps(STEPS) == STEPS
+    with pytest.raises(ValueError, match="valid: phase, step"):
+        _round(latent_draw="episode")
 
 
 def test_context_draws_what_the_context_buffers_sampler_draws():

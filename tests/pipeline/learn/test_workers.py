@@ -75,6 +75,49 @@ def test_round_latent_prior_then_posterior_of_the_prior_phase_only():
     assert torch.allclose(posterior, context[:, :, :1].mean(1).expand(2, 2), atol=1e-5)
 
 
+@pytest.mark.parametrize("context_phases", ["both", "prior"])
+def test_round_latent_step_draws_from_the_round_so_far(context_phases):
+    encoder = EchoEncoder()
+    latent = RoundLatent(encoder, latent_dim=2, steps_per_phase=STEPS, context_batch_size=8,
+                         latent_draw="step", context_phases=context_phases)
+    zs = [_step(latent, t, t - 1)[keys.Z] for t in range(2 * STEPS)]
+    assert len(encoder.seen) == 2 * STEPS - 1  # a posterior at every step after the first
+    assert all(not torch.equal(a, b) for a, b in zip(zs[1:], zs[2:]))  # z moves as C_i grows
+    for t, context in enumerate(encoder.seen, start=1):
+        held = t if context_phases == "both" else min(t, STEPS)
+        assert set(context.unique().tolist()) <= set(range(held)), t  # nothing C_i does not hold yet
+    assert torch.allclose(zs[1], torch.zeros(2, 2), atol=1e-4)  # step 1 reads transition 0, tagged 0
+
+
+def test_prior_only_context_keeps_the_posterior_phase_out_of_c_i():
+    """WorkerRounds.collect with context_phases prior: B_i gets the whole round, C_i its prior phase."""
+    from pipeline.learn.workers import WorkerRounds
+
+    source = WorkerRounds.__new__(WorkerRounds)  # the routing alone, without worker processes
+    source.kind = "multiprocess"
+    source.latent = RoundLatent(EchoEncoder(), latent_dim=2, steps_per_phase=STEPS, context_batch_size=4,
+                                context_phases="prior")
+    steps = torch.arange(2 * STEPS, dtype=torch.float32)[None, :, None].expand(2, -1, 1)
+    data = TensorDict({keys.OBSERVATION: steps.expand(2, -1, 37).clone(),
+                       keys.OBSERVATION_ACTOR: steps.expand(2, -1, 37).clone(),
+                       keys.ACTION: torch.zeros(2, 2 * STEPS, 12),
+                       keys.ROBOT: torch.tensor([[1], [0]]).expand(2, 2 * STEPS),
+                       keys.NEXT: {keys.OBSERVATION: torch.zeros(2, 2 * STEPS, 37),
+                                   keys.OBSERVATION_ACTOR: torch.zeros(2, 2 * STEPS, 37),
+                                   keys.REWARD: torch.zeros(2, 2 * STEPS, 1),
+                                   keys.DONE: torch.zeros(2, 2 * STEPS, 1, dtype=torch.bool),
+                                   keys.TERMINATED: torch.zeros(2, 2 * STEPS, 1, dtype=torch.bool)}},
+                      [2, 2 * STEPS])
+    source._batches = iter([data])
+    buffers = TaskBuffers(2, capacity=100, context_capacity=4 * STEPS, batch_size=2, context_batch_size=2)
+    frames, posterior, robots = source.collect(buffers)
+    assert (frames, robots, posterior.shape[1]) == (4 * STEPS, [1, 0], STEPS)
+    for task in range(2):
+        assert len(buffers.replay[task]) == 2 * STEPS and len(buffers.context[task]) == STEPS
+        held = buffers.context[task].storage[:STEPS][keys.CONTEXT][:, 0]  # s's first entry: the step
+        assert held.tolist() == list(range(STEPS))
+
+
 def test_round_latent_without_context_keeps_z_zero():
     latent = RoundLatent(EchoEncoder(), latent_dim=2, steps_per_phase=STEPS, context_batch_size=4,
                          use_context=False)
