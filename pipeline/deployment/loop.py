@@ -1,6 +1,7 @@
 """The deploy loop: exported ONNX graphs driving the PyBullet robot as on hardware (section IV-F),
 with no torch on the path: the RAG, the actor's residual on the noisy state and z, the
-Butterworth filter, the ramp to the motor rate, and Algorithm 2 online. ``OnnxPolicy`` checks
+Butterworth filter, the ramp to the motor rate, and Algorithm 2 (or the online selection
+module) on the robot. ``OnnxPolicy`` checks
 a directory against its ``deploy.json``; ``run_deploy`` returns ``rollout.npz``'s arrays and
 ``metrics.json``'s entries, as ``pipeline.evaluation.episodes`` does."""
 
@@ -15,11 +16,12 @@ import numpy as np
 from pipeline.world import keys
 from pipeline.world.command import compose_command
 from pipeline.world.command_filter import ButterworthFilter, FilterConfig
-from pipeline.world.env_config import EnvConfig, make_gait
+from pipeline.world.env_config import EnvConfig, make_gait, onset_rng
 from pipeline.world.episode import STEP_ARRAYS, episode_record
 from pipeline.world.errors import BadInput
 from pipeline.world.faults import Fault, reference_leg_avoiding
 from pipeline.world.noise import std_vector
+from pipeline.world.online_selection import OnlineSelection, OnlineSelectionConfig
 from pipeline.world.robots import LEGS
 from pipeline.world.sim import QuadrupedSim
 
@@ -101,9 +103,12 @@ def state_vector(state: dict) -> np.ndarray:
 
 def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *, seed: int = 0,
                filter_config: FilterConfig = FilterConfig(), interpolation: bool = True,
-               noise: bool = True, adapt: bool = True,
-               true_leg: str | None = None) -> tuple[dict[str, np.ndarray], dict]:
-    """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``."""
+               noise: bool = True, adapt: bool = True, true_leg: str | None = None,
+               online: OnlineSelectionConfig | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``.
+
+    ``online``: the online selection module (``pipeline.world.online_selection``) instead of
+    Algorithm 2's one reading; ``env_config.onset_seconds`` lets the fault strike mid-episode."""
     # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
     # with it sees the same command path here.
     sim = QuadrupedSim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
@@ -116,8 +121,11 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     def sense(state):
         return state_vector(state) + rng.standard_normal(keys.STATE_DIM).astype(np.float32) * std
 
-    state = sim.reset(fault, target_vel=env_config.target_vel)
+    onset = env_config.episode_onset(onset_rng(seed))
+    state = sim.reset(fault, target_vel=env_config.target_vel, onset=onset,
+                      onset_lock=env_config.onset_lock)
     gait.reset()
+    selection = OnlineSelection(online, reference_leg=gait.ref_leg) if adapt and online else None
     start = np.asarray(state[keys.BASE_POS]).copy()
     obs, z = sense(state), np.zeros(policy.latent_dim, dtype=np.float32)
     context, adaptation = [], None
@@ -136,8 +144,15 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
         rows["done"].append(fell or truncated)
         rows["terminated"].append(fell)
         rows["sim_unstable"].append(bool(state[keys.UNSTABLE]))
-        if adapt and adaptation is None:
-            context.append(np.concatenate([obs, action, [state[keys.REWARD]], next_obs]))
+        transition = np.concatenate([obs, action, [state[keys.REWARD]], next_obs])
+        if selection is not None:
+            if selection.push(transition):  # a reading is due: z at once, the leg by hysteresis
+                z = policy.posterior(selection.context())[0].astype(np.float32)
+                leg = selection.read(step + 1, policy.leg_probs(z))
+                if leg != gait.ref_leg:
+                    gait.set_reference_leg(leg)
+        elif adapt and adaptation is None:
+            context.append(transition)
             if len(context) == adapt_steps:  # Algorithm 2: infer z, find the leg, switch
                 loc, _ = policy.posterior(np.stack(context))
                 z = loc.astype(np.float32)
@@ -150,9 +165,13 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
         obs = next_obs
         if fell:
             break
+    struck, onset_step = sim.fault, sim.onset_step  # onset_step None: no onset (or not reached)
     sim.close()
-    data, metrics = episode_record({k: np.stack(v) for k, v in rows.items()}, start, fault, env_config)
+    data, metrics = episode_record({k: np.stack(v) for k, v in rows.items()}, start,
+                                   struck if onset_step is not None else fault, env_config, onset_step)
     metrics["reference_leg"] = gait.ref_leg
+    if selection is not None:
+        adaptation = {**selection.summary(), "true_leg": true_leg}
     if adaptation is not None:
         metrics["adaptation"] = adaptation
     return data, metrics

@@ -21,7 +21,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from pipeline.world import keys
-from pipeline.world.env_config import EnvConfig
+from pipeline.world.env_config import EnvConfig, onset_rng
 from pipeline.world.faults import Fault
 from pipeline.world.robots import NUM_JOINTS, RobotSpec
 from pipeline.world.sim import QuadrupedSim
@@ -47,6 +47,7 @@ class QuadrupedEnv(EnvBase):
         super().__init__(device="cpu", batch_size=torch.Size([num_envs]))
         self.robot, self.config, self.num_envs = robot, config, num_envs
         self.sims = [QuadrupedSim(robot, config.sim, seed=seed + i) for i in range(num_envs)]
+        self._onset_rngs = [onset_rng(seed + i) for i in range(num_envs)]
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._last: list[dict] = [{} for _ in range(num_envs)]
         self._make_specs()
@@ -96,7 +97,8 @@ class QuadrupedEnv(EnvBase):
             sim = self.sims[i]
             fault = (Fault.from_arrays(tensordict[keys.FAULT_KIND][i].tolist(),
                                        tensordict[keys.FAULT_VALUE][i].tolist()) if has_fault else sim.fault)
-            state = sim.reset(fault, target_vel=self.config.target_vel, onset=self.config.onset_seconds,
+            state = sim.reset(fault, target_vel=self.config.target_vel,
+                              onset=self.config.episode_onset(self._onset_rngs[i]),
                               onset_lock=self.config.onset_lock)
             state.update(dict.fromkeys((keys.UNSTABLE, keys.TERMINATED, keys.TRUNCATED, keys.DONE), False))
             self._last[i] = state
@@ -120,6 +122,7 @@ class QuadrupedEnv(EnvBase):
     def _set_seed(self, seed: int | None) -> None:
         for i, sim in enumerate(self.sims):
             sim.rng = np.random.default_rng(None if seed is None else seed + i)
+            self._onset_rngs[i] = onset_rng(None if seed is None else seed + i)
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         for sim in self.sims:

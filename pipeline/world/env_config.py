@@ -26,6 +26,17 @@ class EnvConfig:
     robot walks healthy until then, and a stuck joint locks where it is. None: from the start."""
     onset_lock: str = "current"
     """current (a stuck joint locks at its angle at onset) or stated (at the fault's angle)."""
+    onset_range: tuple[float, float] | None = None
+    """Random onset: each episode's onset drawn uniformly in [low, high) s (``onset_rng``'s
+    stream, one per robot and seed, so every method meets the same onsets); overrides
+    ``onset_seconds``. None: ``onset_seconds``."""
+
+    def episode_onset(self, rng: np.random.Generator) -> float | None:
+        """The onset of the next episode: drawn from ``rng`` with ``onset_range``, else fixed."""
+        if self.onset_range is None:
+            return self.onset_seconds
+        low, high = self.onset_range
+        return float(rng.uniform(low, high))
 
     @property
     def max_steps(self) -> int:
@@ -34,6 +45,16 @@ class EnvConfig:
     @property
     def target_vel(self) -> np.ndarray:
         return self.speed * np.array([np.cos(self.heading), np.sin(self.heading)])
+
+
+ONSET_STREAM = 7_331
+"""Seeds ``onset_rng`` apart from the sim's and the noise's streams."""
+
+
+def onset_rng(seed: int | None) -> np.random.Generator:
+    """The random-onset stream of the robot whose sim is seeded ``seed`` (the deploy loop's and
+    the env's robot i, seeded ``seed + i``, draw alike)."""
+    return np.random.default_rng(None if seed is None else [ONSET_STREAM, seed])
 
 
 def make_gait(robot: RobotSpec, config: EnvConfig, params: GaitParams | None = None,

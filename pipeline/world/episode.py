@@ -63,11 +63,35 @@ def episode_record(arrays: dict[str, np.ndarray], start_pos: np.ndarray, fault: 
         "stuck_max_error": float(stuck_err),
         "foot_clearance": swing_clearance(data["foot_pos"][..., 2], data["foot_contact"]),
     })
-    if config.onset_seconds is not None:
+    if config.onset_seconds is not None or config.onset_range is not None:
         data["onset_step"] = np.array(-1 if onset_step is None else onset_step)
-        metrics.update({"onset_seconds": config.onset_seconds, "onset_step": onset_step,
+        seconds = config.onset_seconds if config.onset_range is None else (
+            None if onset_step is None else onset_step * dt)  # a drawn onset: when it struck
+        metrics.update({"onset_seconds": seconds, "onset_step": onset_step,
                         "struck": fault.specs() if onset_step is not None else []})
+        if onset_step is not None:
+            metrics["after_onset"] = after_onset(data["reward_terms"], onset_step, config.max_steps,
+                                                 int(round(AFTER_ONSET_SECONDS / dt)), metrics["fell"])
     return data, metrics
+
+
+AFTER_ONSET_SECONDS = 5.0
+"""The window after a mid-episode onset that ``after_onset`` scores apart (the issue's 5 s)."""
+
+
+def after_onset(terms: np.ndarray, onset_step: int, nominal_steps: int, window: int, fell: bool) -> dict:
+    """MELV / MERP over the ``window`` steps from the onset and over the rest of the nominal
+    episode (missing steps count 0, as in ``episode_metrics``), and whether the robot fell within
+    the window. A window cut by the episode's nominal end counts only the steps it has."""
+    terms = np.asarray(terms).reshape(-1, 6)
+    first_end = min(onset_step + window, nominal_steps)
+    out = {"window_seconds": AFTER_ONSET_SECONDS, "fell_in_window": bool(fell and len(terms) <= first_end)}
+    for name, lo, hi in (("window", onset_step, first_end), ("rest", first_end, nominal_steps)):
+        part = terms[lo:hi]
+        span = max(hi - lo, 1)
+        out[f"MELV_{name}"] = float(part[:, 0].sum() / span) if hi > lo else None
+        out[f"MERP_{name}"] = float(part[:, 1].sum() / span) if hi > lo else None
+    return out
 
 
 def swing_clearance(foot_z: np.ndarray, contact: np.ndarray, min_steps: int = 3) -> dict:

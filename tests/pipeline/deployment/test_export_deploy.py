@@ -107,6 +107,42 @@ def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported,
     assert metrics["MERP"] == pytest.approx(torch_metrics["MERP"], abs=0.02)
 
 
+def test_the_deploy_loops_online_module_matches_the_torch_one(exported, monkeypatch):
+    """The same rolling contexts, readings and decisions from the ONNX graphs as from the torch
+    modules, around a mid-episode onset (noise and filter off, so both see the same states)."""
+    from pipeline.learn.online_adaptation import OnlineAdaptive
+    from pipeline.world.online_selection import OnlineSelectionConfig
+
+    agent, out = exported
+    make_env = episodes.make_env
+
+    def noiseless(*args, **kwargs):
+        env = make_env(*args, **kwargs)
+        for t in env.transform:
+            if isinstance(t, ObservationNoise):
+                t.std.zero_()
+        return env
+
+    monkeypatch.setattr(episodes, "make_env", noiseless)
+    robot, fault = make_robot("a1"), parse_stuck(["FL_knee=2.1"])
+    config = EnvConfig(episode_seconds=1.2, onset_seconds=0.4)
+    # an untrained recognizer reads every leg near 0.25-0.29: a low bar makes it decide
+    online = OnlineSelectionConfig(window=10, every=4, confidence=0.26, hold=2)
+    controller = OnlineAdaptive(agent, config=online)
+    torch_data, torch_metrics = episodes.run_episode(robot, fault, config, controller=controller)
+    data, metrics = loop.run_deploy(loop.OnnxPolicy(str(out)), robot, fault, config,
+                                    filter_config=FilterConfig(enabled=False), interpolation=False,
+                                    noise=False, online=online)
+    ours, theirs = metrics["adaptation"], torch_metrics["adaptation"]
+    assert metrics["onset_step"] == torch_metrics["onset_step"] == 20
+    assert len(ours["readings"]) == len(theirs["readings"]) >= 5
+    for a, b in zip(ours["readings"], theirs["readings"]):
+        assert (a["step"], a["leg"], a["decided"]) == (b["step"], b["leg"], b["decided"])
+        assert a["probability"] == pytest.approx(b["probability"], abs=1e-4)
+    assert ours["decisions"] == theirs["decisions"] and ours["decisions"]  # a decision was made
+    assert np.abs(data["q_cmd"][:30] - torch_data["q_cmd"][:30]).max() < 1e-3
+
+
 def test_deploy_cli_healthy_episode_runs_without_torch(tmp_path):
     _checkpoint(tmp_path / "last.pt")  # the usual near-zero initial residual: about the RAG
     export(str(tmp_path / "last.pt"), str(tmp_path / "onnx"))

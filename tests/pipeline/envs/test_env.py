@@ -15,7 +15,7 @@ from pipeline.envs.quadruped import QuadrupedEnv
 from pipeline.envs.stack import find_transform, make_env
 from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import Fault
+from pipeline.world.faults import Fault, parse_stuck
 from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 from transforms import FaultInjection
@@ -174,3 +174,15 @@ def test_fault_kinds_reach_the_sim_through_fault_injection_and_the_gym_env():
     _, info = genv.reset(options={"faults": ["FL_knee=free"]})
     assert info["fault"] == ["FL_knee=free"] and not genv.unwrapped.sim.driven[knee]
     genv.close()
+
+
+def test_random_onset_differs_per_robot_and_repeats_with_the_seed():
+    from pipeline.evaluation.episodes import run_episodes
+
+    config = EnvConfig(sim=SimConfig(settle_time=0.05), episode_seconds=1.0, onset_range=(0.2, 0.8))
+    faults = [parse_stuck(["FL_knee=2.0"])] * 3
+    first = [m["onset_step"] for _, m in run_episodes(make_robot("a1"), faults, config, seed=4)]
+    again = [m["onset_step"] for _, m in run_episodes(make_robot("a1"), faults, config, seed=4)]
+    other = [m["onset_step"] for _, m in run_episodes(make_robot("a1"), faults, config, seed=5)]
+    assert first == again and first != other
+    assert len(set(first)) == 3 and all(10 <= s < 40 for s in first)  # 0.2-0.8 s at 50 Hz
