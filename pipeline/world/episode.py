@@ -80,13 +80,14 @@ AFTER_ONSET_SECONDS = 5.0
 
 
 def after_onset(terms: np.ndarray, onset_step: int, nominal_steps: int, window: int, fell: bool) -> dict:
-    """MELV / MERP over the ``window`` steps from the onset and over the rest of the nominal
-    episode (missing steps count 0, as in ``episode_metrics``), and whether the robot fell within
-    the window. A window cut by the episode's nominal end counts only the steps it has."""
+    """MELV / MERP over the ``window`` steps from the onset, over the rest of the nominal episode
+    and over both (``after``; missing steps count 0, as in ``episode_metrics``), and whether the
+    robot fell within the window. A window cut by the episode's nominal end counts only the steps it has."""
     terms = np.asarray(terms).reshape(-1, 6)
     first_end = min(onset_step + window, nominal_steps)
     out = {"window_seconds": AFTER_ONSET_SECONDS, "fell_in_window": bool(fell and len(terms) <= first_end)}
-    for name, lo, hi in (("window", onset_step, first_end), ("rest", first_end, nominal_steps)):
+    for name, lo, hi in (("window", onset_step, first_end), ("rest", first_end, nominal_steps),
+                         ("after", onset_step, nominal_steps)):
         part = terms[lo:hi]
         span = max(hi - lo, 1)
         out[f"MELV_{name}"] = float(part[:, 0].sum() / span) if hi > lo else None
