@@ -56,6 +56,7 @@ from pipeline.learn.validation import (  # noqa: E402
     COLLECTED_RECOGNIZER_CONTEXTS,
     NON_NEGATIVE,
     POSITIVE,
+    SHARE,
     UNIT,
     at_least,
     ranged,
@@ -176,6 +177,12 @@ class Config(TrainConfig):
     context_phases: str = "both"
     """What C_i, the critic's context, keeps of a round: both phases or the prior phase only
     (PEARL's encoder buffer; the posterior phase then goes to B_i alone)."""
+    onset_fraction: float = ranged(0.0, SHARE)
+    """Share of training episodes whose fault strikes mid-episode, at a time drawn in
+    onset_range (0: every fault from the start, as the paper trains); for the online
+    selection module (pipeline/world/online_selection.py, results/onset/README.md)."""
+    onset_range: tuple[float, ...] = ranged((2.0, 8.0), NON_NEGATIVE)
+    """With onset_fraction > 0: the onset's range (s), LOW HIGH, HIGH below episode_seconds."""
     adapt_steps: int = ranged(50, POSITIVE)
     """Algorithm 2: context steps (with reference leg FL) before z and the reference leg are set."""
     checkpoint_every: int = ranged(20, POSITIVE)
@@ -276,9 +283,10 @@ def main(cfg: Config) -> dict:
     # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
     # training); random, each reset draws a task and the reference leg is FL (no selection).
     heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
+    onset = tuple(cfg.onset_range) if cfg.onset_fraction > 0 else None  # mid-episode faults, if asked
     env_cfg = EnvConfig(sim=SimConfig(terrain=cfg.terrain, command_ramp=cfg.command_ramp),
-                        episode_seconds=cfg.episode_seconds,
-                        speed=cfg.speed, heading=heading)
+                        episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading,
+                        onset_range=onset, onset_fraction=cfg.onset_fraction)
     ref_legs = ([reference_leg_avoiding(task_legs(t)) for t in tasks]
                 if per_robot and cfg.use_context else ["FL"] * n)
     share_env = functools.partial(env_for_share, robot=robot, config=env_cfg, tasks=tasks, per_env=per_robot,

@@ -27,6 +27,8 @@ POSITIVE = (0, False, None, False)
 NON_NEGATIVE = (0, True, None, False)
 UNIT = (0, False, 1, True)
 FRACTION = (0, True, 1, False)
+SHARE = (0, True, 1, True)
+"""A share of the whole, both ends allowed."""
 RANGE = "range"
 """The metadata key of a config field's valid range (``ranged``)."""
 
@@ -145,6 +147,11 @@ def validate_config(cfg) -> None:
         raise ConfigError(f"recognizer_contexts {recognizer_contexts} needs a robot per task; valid: "
                           "--task-sampling per_robot, or --recognizer-contexts buffer")
     workers = getattr(cfg, "collector", "sync") != "sync"
+    if getattr(cfg, "onset_fraction", 0.0) > 0:
+        onset = tuple(cfg.onset_range)
+        if len(onset) != 2 or not onset[0] < onset[1] < cfg.episode_seconds:
+            raise ConfigError(f"onset-range {' '.join(map(str, onset))} is not LOW HIGH with LOW < HIGH < "
+                              f"episode-seconds ({cfg.episode_seconds}); valid: e.g. --onset-range 2 8")
     if not workers and getattr(cfg, "latent_draw", "phase") == "step":
         raise ConfigError("latent_draw step draws z inside the collection workers; valid: --collector "
                           "multiprocess or ray with --latent-draw step, or --latent-draw phase")

@@ -31,12 +31,20 @@ class EnvConfig:
     stream, one per robot and seed, so every method meets the same onsets); overrides
     ``onset_seconds``. None: ``onset_seconds``."""
 
+    onset_fraction: float = 1.0
+    """With ``onset_range``: the share of episodes with a drawn onset; the others have their
+    fault from the start (training on both)."""
+
     def episode_onset(self, rng: np.random.Generator) -> float | None:
-        """The onset of the next episode: drawn from ``rng`` with ``onset_range``, else fixed."""
+        """The onset of the next episode: drawn from ``rng`` with ``onset_range`` (in a share
+        ``onset_fraction`` of the episodes; None in the others), else ``onset_seconds``."""
         if self.onset_range is None:
             return self.onset_seconds
         low, high = self.onset_range
-        return float(rng.uniform(low, high))
+        onset = float(rng.uniform(low, high))
+        if self.onset_fraction < 1.0 and rng.random() >= self.onset_fraction:
+            return None
+        return onset
 
     @property
     def max_steps(self) -> int:

@@ -205,6 +205,8 @@ def test_prior_reference_fl_needs_the_rag(tmp_path):
 @pytest.mark.parametrize("flags, problem", [
     (["--experiment", "stuck7"], "unknown experiment 'stuck7'; valid choices: forward, diagonal, stuck1"),
     (["--terrain", "ice"], "unknown terrain 'ice'; valid choices: flat, rough"),
+    (["--onset-fraction", "0.5", "--onset-range", "1", "3"], "onset-range 1.0 3.0 is not LOW HIGH"),
+    (["--onset-fraction", "1.5"], "onset-fraction 1.5 is out of range"),
 ])
 def test_bad_experiment_or_terrain_is_one_clear_line(tmp_path, flags, problem, monkeypatch, capsys):
     code, _, err = run_cli(_recipe().cli, ["--preset", "smoke", "--runs-dir", str(tmp_path), *flags],
@@ -263,3 +265,22 @@ def test_adaptation_contexts_per_step_sets_the_cross_entropys_sample(tmp_path, m
     _micro(tmp_path, f"per-step-{per_step}", "--adaptation-contexts-per-step", per_step,
            "--adaptation-contexts-per-task", "8")
     assert asked and set(asked) == {expected}  # every gradient step, the same share of the store
+
+
+def test_training_with_onset_in_part_of_the_episodes_runs_and_records_it(tmp_path, monkeypatch):
+    """The recipe's env gets the drawn onset (the sims see it at reset), the config records it."""
+    from pipeline.world.sim import QuadrupedSim
+
+    onsets = []
+    reset = QuadrupedSim.reset
+
+    def spy(self, fault=None, **kwargs):
+        onsets.append(kwargs.get("onset"))
+        return reset(self, fault, **kwargs) if fault is not None else reset(self, **kwargs)
+
+    monkeypatch.setattr(QuadrupedSim, "reset", spy)
+    run = _run(tmp_path, "onset", "--onset-fraction", "0.5", "--onset-range", "0.2", "1.5")
+    drawn = [o for o in onsets if o is not None]
+    assert drawn and all(0.2 <= o < 1.5 for o in drawn) and None in onsets  # some from the start
+    config = json.loads((Path(run["run_dir"]) / "config.json").read_text())
+    assert config["onset_fraction"] == 0.5 and config["onset_range"] == [0.2, 1.5]

@@ -44,3 +44,11 @@ def test_a_fall_inside_the_window_counts_the_missing_steps_as_zero():
 def test_a_window_cut_by_the_episodes_end_counts_what_it_has():
     out = after_onset(_terms([1.0] * 30), onset_step=28, nominal_steps=30, window=5, fell=False)
     assert out["MELV_window"] == pytest.approx(1.0) and out["MELV_rest"] is None
+
+
+def test_onset_fraction_leaves_the_other_episodes_faulty_from_the_start():
+    config = EnvConfig(onset_range=(2.0, 8.0), onset_fraction=0.3)
+    rng = onset_rng(0)
+    draws = [config.episode_onset(rng) for _ in range(2000)]
+    share = sum(d is not None for d in draws) / len(draws)
+    assert 0.26 < share < 0.34 and all(2.0 <= d < 8.0 for d in draws if d is not None)
