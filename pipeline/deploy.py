@@ -3,12 +3,16 @@
     python -m pipeline.deploy --onnx DIR [--stuck FL_knee=1.8 ...] [--seconds 20]
         [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
         [--no-noise] [--no-adapt] [--seed N] --out OUT
+        [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
 
 Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
 and z, the causal Butterworth filter on the residual, linear interpolation of the
 command to the motor rate, PD at that rate. Algorithm 2 runs online: reference leg
 FL and z = 0 (the prior's mean) for ``adapt_steps`` steps, then the encoder's z from
 that context, the recognizer's injured leg and a switch to a reference leg it spares.
+``--selection online`` runs the online selection module instead (a rolling context re-read
+every few steps, the reference leg switched by hysteresis: ``pipeline.world.online_selection``),
+for faults that strike mid-episode (``--onset``).
 Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
 ``pipeline.rollout``.
 """
@@ -27,6 +31,7 @@ from pipeline.cli import (
     fault_from_args,
     finite_float,
 )
+from pipeline.cli.args import add_onset_args, add_selection_args, check_onset, selection_from_args
 from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
 from pipeline.evaluation.records import project_relative, write_outputs
 from pipeline.world.command_filter import FilterConfig
@@ -49,6 +54,8 @@ def parse_args(argv):
                         help="hold each command over the motor substeps instead of ramping to it")
     parser.add_argument("--no-noise", action="store_true", help="no Table III sensor noise")
     parser.add_argument("--no-adapt", action="store_true", help="keep z = 0 and the reference leg FL")
+    add_onset_args(parser)
+    add_selection_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -73,14 +80,19 @@ def main(argv: list[str] | None = None) -> int:
         policy = OnnxPolicy(args.onnx)
         robot = make_robot(policy.config["robot"], args.urdf)
         fault = fault_from_args(args, robot)
+        check_onset(args, fault)
+        if args.no_adapt and args.selection == "online":
+            raise CliError("--no-adapt keeps z = 0 and the leg FL, --selection online reads them; valid: one")
+        online = selection_from_args(args)
     except BAD_INPUT as err:
         return fail(err)
     sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ))
     env_config = EnvConfig(sim=sim, episode_seconds=args.seconds, speed=policy.config["speed"],
-                           heading=policy.config["heading"])
+                           heading=policy.config["heading"], onset_seconds=args.onset,
+                           onset_lock=args.onset_lock)
     data, metrics = run_deploy(policy, robot, fault, env_config, seed=args.seed, filter_config=filter_config,
                                interpolation=not args.no_interpolation, noise=not args.no_noise,
-                               adapt=not args.no_adapt,
+                               adapt=not args.no_adapt, online=online,
                                true_leg=fault.injured_legs[0] if fault.joints else None)
     metrics.update({"policy": "onnx", "onnx_dir": project_relative(args.onnx), "robot": robot.name,
                     "stuck": fault.as_dict(), "fault": fault.specs(), "speed": env_config.speed,
@@ -93,7 +105,11 @@ def main(argv: list[str] | None = None) -> int:
     stuck = fault.label()
     write_outputs(args.out, data, metrics, f"ONNX deploy on {robot.name} ({stuck}), {args.sim_hz} Hz motors")
     adapt = metrics.get("adaptation")
-    legs = f" predicted {adapt['predicted_leg']} -> reference {adapt['reference_leg']}" if adapt else ""
+    if adapt and adapt.get("selection") == "online":
+        legs = (f" online: decided {adapt['decided_leg']} ({adapt['switches']} switches) -> reference "
+                f"{adapt['reference_leg']}")
+    else:
+        legs = f" predicted {adapt['predicted_leg']} -> reference {adapt['reference_leg']}" if adapt else ""
     print(f"onnx {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
           f"steps {metrics['steps']}/{env_config.max_steps} fell {metrics['fell']}{legs} -> {args.out}")
     return 0

@@ -20,8 +20,7 @@ import sys
 from tqdm import tqdm
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, fail, finite_float
-from pipeline.cli.args import CliError
-from pipeline.world.online_selection import OnlineSelectionConfig
+from pipeline.cli.args import CliError, add_online_args, online_from_args
 
 
 def parse_args(argv):
@@ -38,16 +37,12 @@ def parse_args(argv):
                         help="episode length; at least HIGH + 5 s, so every onset has its 5 s window")
     parser.add_argument("--healthy-per-seed", type=int, default=16)
     parser.add_argument("--healthy-seconds", type=finite_float("healthy-seconds"), default=20.0)
-    defaults = OnlineSelectionConfig()
-    parser.add_argument("--window", type=int, default=defaults.window)
-    parser.add_argument("--every", type=int, default=defaults.every)
-    parser.add_argument("--confidence", type=finite_float("confidence"), default=defaults.confidence)
-    parser.add_argument("--hold", type=int, default=defaults.hold)
+    add_online_args(parser)
     return parser.parse_args(argv)
 
 
 def _validate(args):
-    from pipeline.evaluation.policies import META_SAC, load_policy
+    from pipeline.evaluation.policies import load_policy
 
     low, high = args.onset_range
     if not 0.0 <= low < high:
@@ -58,16 +53,9 @@ def _validate(args):
     if args.healthy_per_seed < 1 or args.healthy_seconds <= 0:
         raise CliError("healthy-per-seed and healthy-seconds must be positive; valid: at least 1 and "
                        "more than 0")
-    try:
-        online = OnlineSelectionConfig(window=args.window, every=args.every, confidence=args.confidence,
-                                       hold=args.hold)
-    except ValueError as err:
-        raise CliError(str(err)) from None
+    online = online_from_args(args)
     policy = load_policy(args.checkpoint, urdf=args.urdf)
-    with_context = policy.family == META_SAC and policy.spec.method_kwargs()["use_context"]
-    if not with_context or policy.residual != "joint":
-        raise CliError(f"{args.checkpoint} is a {policy.method} checkpoint: the online selection module "
-                       "needs a context encoder and the RAG (Ref+MetaRL and its variants with a context)")
+    policy.online_controller([], online)  # one line for a policy without a selection module
     every_task = [t for tasks in policy.spec.splits().values() for t in tasks]
     tasks = args.tasks or every_task
     unknown = [t for t in tasks if t not in every_task]

@@ -3,6 +3,7 @@
     python -m pipeline.rollout --policy ref-only [--robot a1|lite3] [--urdf PATH]
         [--stuck FL_knee=1.8 ...] [--fault FL_knee=free HR_hip=weak:0.3 ...] [--seconds 10]
         [--speed V] [--heading RHO] [--terrain flat|rough] [--seed N] --out DIR
+        [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
 
 Every angle is in the paper's convention (standing: ab 0, hip -0.9, knee 1.8).
 Bad input gets one error line and exit code 2 before anything is written; the
@@ -27,12 +28,13 @@ from pipeline.cli import (
     fault_from_args,
     finite_float,
 )
+from pipeline.cli.args import add_onset_args, add_selection_args, check_onset, selection_from_args
 from pipeline.evaluation.episodes import run_episode
 from pipeline.evaluation.records import write_outputs
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import LEGS, RobotSpec, make_robot
-from pipeline.world.sim import ONSET_LOCKS, TERRAINS, SimConfig
+from pipeline.world.sim import TERRAINS, SimConfig
 
 POLICIES = ("ref-only",)
 MAX_SPEED = 1.5
@@ -51,11 +53,8 @@ def parse_args(argv: list[str] | None):
                         help="target direction rho (rad) relative to the start heading")
     parser.add_argument("--terrain", default="flat", choices=TERRAINS)
     parser.add_argument("--ref-leg", default="FL", choices=LEGS, help="the RAG's reference leg")
-    parser.add_argument("--onset", type=finite_float("onset"), default=None,
-                        help="seconds into the episode at which the fault strikes (a stuck joint "
-                             "locks where it is then); default: present from the start")
-    parser.add_argument("--onset-lock", default="current", choices=ONSET_LOCKS,
-                        help="at onset a stuck joint locks where it is (current) or at its stated angle")
+    add_onset_args(parser)
+    add_selection_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -71,11 +70,11 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
         raise CliError(f"speed {args.speed} m/s is out of range; valid: 0 to {MAX_SPEED} m/s")
     if not 0.0 < args.seconds <= 600.0:
         raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
-    if args.onset is not None and not 0.0 <= args.onset < args.seconds:
-        raise CliError(f"onset {args.onset} s is out of range; valid: 0 to less than --seconds "
-                       f"({args.seconds})")
-    if args.onset is not None and not fault.joints:
-        raise CliError("--onset needs a fault; valid: --stuck JOINT=ANGLE or --fault JOINT=KIND[:VALUE]")
+    check_onset(args, fault)
+    if args.selection == "online" and args.policy in POLICIES:
+        raise CliError(f"--selection online needs a checkpoint with a context encoder; {args.policy} has no "
+                       "selection module; valid: --selection once")
+    args.online = selection_from_args(args)
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise CliError(f"--out {args.out} exists and is not a directory")
     config = EnvConfig(sim=SimConfig(terrain=args.terrain), episode_seconds=args.seconds,
@@ -99,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
 
         try:
             data, metrics, policy_name, config = run_checkpoint(
-                args.policy, robot, fault, config, ref_leg=args.ref_leg, seed=args.seed, urdf=args.urdf)
+                args.policy, robot, fault, config, ref_leg=args.ref_leg, seed=args.seed, urdf=args.urdf,
+                online=args.online)
         except BAD_INPUT as err:
             return fail(err)
     metrics.update({"policy": policy_name, "robot": robot.name, "stuck": fault.as_dict(),

@@ -71,3 +71,63 @@ def add_fault_args(parser: argparse.ArgumentParser) -> None:
 def fault_from_args(args, robot: RobotSpec | None = None) -> Fault:
     check_stuck_only(args.stuck)  # refuses --stuck FL_knee=free with a pointer to --fault
     return parse_faults([*args.stuck, *args.fault], robot)
+
+
+def add_selection_args(parser: argparse.ArgumentParser, *, default: str = "once") -> None:
+    """``--selection once|online`` and the online module's settings
+    (``pipeline.world.online_selection``)."""
+    from pipeline.world.online_selection import SELECTIONS
+
+    parser.add_argument("--selection", default=default, choices=SELECTIONS,
+                        help="once: Algorithm 2 (one reading at the start, the paper's); online: a rolling "
+                             "context re-read every --every steps, the reference leg switched by hysteresis")
+    add_online_args(parser)
+
+
+def add_online_args(parser: argparse.ArgumentParser) -> None:
+    """The online selection module's settings, defaults from ``OnlineSelectionConfig``."""
+    from pipeline.world.online_selection import OnlineSelectionConfig
+
+    defaults = OnlineSelectionConfig()
+    parser.add_argument("--window", type=int, default=defaults.window, help="online: context transitions")
+    parser.add_argument("--every", type=int, default=defaults.every, help="online: steps between readings")
+    parser.add_argument("--confidence", type=finite_float("confidence"), default=defaults.confidence,
+                        help="online: the recognizer probability that counts as reading a leg")
+    parser.add_argument("--hold", type=int, default=defaults.hold,
+                        help="online: readings in a row of one leg before the decision changes")
+
+
+def selection_from_args(args):
+    """The ``OnlineSelectionConfig`` the flags ask for (None with ``--selection once``)."""
+    return online_from_args(args) if args.selection == "online" else None
+
+
+def online_from_args(args):
+    """The ``OnlineSelectionConfig`` of ``add_online_args``' flags; one line for a bad one."""
+    from pipeline.world.online_selection import OnlineSelectionConfig
+
+    try:
+        return OnlineSelectionConfig(window=args.window, every=args.every, confidence=args.confidence,
+                                     hold=args.hold)
+    except ValueError as err:
+        raise CliError(str(err)) from None
+
+
+def add_onset_args(parser: argparse.ArgumentParser) -> None:
+    """``--onset SECONDS`` and ``--onset-lock``: a fault that strikes mid-episode."""
+    from pipeline.world.sim import ONSET_LOCKS
+
+    parser.add_argument("--onset", type=finite_float("onset"), default=None,
+                        help="seconds into the episode at which the fault strikes (a stuck joint "
+                             "locks where it is then); default: present from the start")
+    parser.add_argument("--onset-lock", default="current", choices=ONSET_LOCKS,
+                        help="at onset a stuck joint locks where it is (current) or at its stated angle")
+
+
+def check_onset(args, fault: Fault) -> None:
+    """One line for an onset outside the episode or without a fault."""
+    if args.onset is not None and not 0.0 <= args.onset < args.seconds:
+        raise CliError(f"onset {args.onset} s is out of range; valid: 0 to less than --seconds "
+                       f"({args.seconds})")
+    if args.onset is not None and not fault.joints:
+        raise CliError("--onset needs a fault; valid: --stuck JOINT=ANGLE or --fault JOINT=KIND[:VALUE]")

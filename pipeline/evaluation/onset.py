@@ -18,7 +18,6 @@ import dataclasses
 import numpy as np
 
 from pipeline.evaluation.episodes import RefOnly, run_episodes
-from pipeline.learn.online_adaptation import OnlineAdaptive
 from pipeline.world.faults import CASES, Fault, case_fault, parse_faults, task_joints, task_leg
 from pipeline.world.online_selection import OnlineSelectionConfig
 from pipeline.world.robots import LEGS
@@ -66,7 +65,7 @@ def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 
     run = dict(robot=policy.robot, residual=policy.residual, residual_bound=policy.residual_bound,
                progress=progress)
     controllers = {"Ref-Only": lambda: RefOnly(), "once": lambda: policy.controller(legs, config),
-                   "online": lambda: OnlineAdaptive(policy.agent, config=online, true_legs=legs)}
+                   "online": lambda: policy.online_controller(legs, online)}
     episodes, rollouts, healthy_runs = [], {}, []
     for seed in seeds:
         struck = {}
@@ -89,7 +88,7 @@ def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 
                 episodes.append({"task": task, "case": case, "leg": leg, "seed": seed, "method": method,
                                  "setting": "from_start", **_record(m)})
         out = run_episodes(faults=[Fault()] * healthy_per_seed, config=healthy, seed=seed,
-                           controller=OnlineAdaptive(policy.agent, config=online), **run)
+                           controller=policy.online_controller(None, online), **run)
         for _, m in out:
             adaptation = m["adaptation"]
             healthy_runs.append({"seed": seed, "fell": m["fell"], "MELV": m["MELV"],

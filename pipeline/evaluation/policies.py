@@ -20,6 +20,7 @@ from pipeline.learn.runspec import RunSpec, agent_from_payload
 from pipeline.world import keys
 from pipeline.world.command import compose_command, compose_foothold
 from pipeline.world.env_config import EnvConfig
+from pipeline.world.errors import BadInput
 from pipeline.world.robots import RobotSpec, make_robot
 
 META_SAC, DT, MPC = "meta-SAC", "Decision Transformer", "model-based (MPC)"
@@ -58,6 +59,16 @@ class Policy:
 
     def controller(self, true_legs: list, env_config: EnvConfig):
         return self.make(true_legs, env_config)
+
+    def online_controller(self, true_legs: list, online):
+        """The controller with the online selection module (``OnlineSelectionConfig`` ``online``);
+        only a meta-SAC policy with a context encoder and the RAG has one."""
+        if self.agent is None or not self.spec.method_kwargs()["use_context"] or self.residual != "joint":
+            raise BadInput(f"{self.method} has no selection module to run online (it needs a context "
+                           "encoder and the RAG); valid: --selection once, or a Ref+MetaRL checkpoint")
+        from pipeline.learn.online_adaptation import OnlineAdaptive
+
+        return OnlineAdaptive(self.agent, config=online, true_legs=true_legs)
 
 
 def _meta_sac_policy(agent, spec: RunSpec, robot: RobotSpec) -> Policy:

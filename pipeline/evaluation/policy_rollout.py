@@ -11,6 +11,7 @@ from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.runspec import RunSpec
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
+from pipeline.world.online_selection import OnlineSelectionConfig
 from pipeline.world.robots import RobotSpec
 
 
@@ -31,15 +32,19 @@ def checkpoint_episodes(agent, spec: RunSpec, robot: RobotSpec, faults: list[Fau
 
 
 def run_checkpoint(path: str, robot: RobotSpec, fault: Fault, config: EnvConfig, *, ref_leg: str = "FL",
-                   seed: int = 0, urdf: str | None = None) -> tuple[dict, dict, str, EnvConfig]:
+                   seed: int = 0, urdf: str | None = None,
+                   online: OnlineSelectionConfig | None = None) -> tuple[dict, dict, str, EnvConfig]:
     """(rollout arrays, metrics, the method's label, the config it ran): the sim runs as the
-    policy was trained (held or ramped commands)."""
+    policy was trained (held or ramped commands). ``online``: the online selection module
+    instead of Algorithm 2."""
     policy = load_policy(path, urdf=urdf)
     sim = dataclasses.replace(config.sim, command_ramp=policy.spec.command_ramp)
     config = dataclasses.replace(config, sim=sim)
     true_legs = [fault.injured_legs[0] if fault.joints else None]
     (data, metrics), = run_episodes(robot, [fault], config, ref_leg=ref_leg, seed=seed,
-                                    controller=policy.controller(true_legs, config), residual=policy.residual,
+                                    controller=(policy.online_controller(true_legs, online) if online
+                                                else policy.controller(true_legs, config)),
+                                    residual=policy.residual,
                                     residual_bound=policy.residual_bound)
     metrics["checkpoint"] = path
     return data, metrics, policy.method, config

@@ -28,6 +28,8 @@ CASES = [
     (["--fault", "HR_hip=weak:2"], "out of range", "at most 1"),
     (["--stuck", "HR_knee=2.1", "--onset", "12"], "onset 12.0 s is out of range", "less than --seconds"),
     (["--onset", "3"], "--onset needs a fault", "--stuck JOINT=ANGLE"),
+    (["--selection", "online"], "ref-only has no selection module", "--selection once"),
+    (["--selection", "never"], "invalid choice: 'never'", "once"),
     (["--stuck", "FL_ab=0", "FL_hip=-0.9", "FL_knee=1.8", "--stuck", "FR_ab=0", "FR_hip=-0.9", "FR_knee=1.8",
       "--stuck", "HL_ab=0"], "7 stuck joints", "at most 6"),
 ]

@@ -212,3 +212,25 @@ def test_malformed_or_mismatched_onnx_directories_fail_cleanly(exported, tmp_pat
     assert "different exports" in _bad(tmp_path, ["--onnx", str(mixed)], capsys)
     assert "Nyquist" in _bad(tmp_path, ["--onnx", str(out), "--cutoff-hz", "30"], capsys)
     assert "multiple of the 50 Hz" in _bad(tmp_path, ["--onnx", str(out), "--sim-hz", "1010"], capsys)
+
+
+def test_bad_onset_or_selection_flags_of_the_deploy_loop(exported, tmp_path, capsys):
+    _, out = exported
+    onnx = ["--onnx", str(out)]
+    assert "onset 25.0 s is out of range" in _bad(tmp_path, [*onnx, "--stuck", "FL_knee=2", "--onset", "25"],
+                                                  capsys)
+    assert "valid: one" in _bad(tmp_path, [*onnx, "--no-adapt", "--selection", "online"], capsys)
+    hold = _bad(tmp_path, [*onnx, "--selection", "online", "--hold", "0"], capsys)
+    assert "online selection hold 0" in hold
+
+
+def test_deploy_cli_online_with_onset_writes_the_modules_record(exported, tmp_path):
+    from pipeline import deploy
+
+    _, out = exported
+    assert deploy.main(["--onnx", str(out), "--stuck", "FR_knee=2.0", "--onset", "0.5", "--seconds", "1.5",
+                        "--selection", "online", "--window", "10", "--every", "5",
+                        "--out", str(tmp_path / "o")]) == 0
+    metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert metrics["onset_step"] == 25 and metrics["adaptation"]["selection"] == "online"
+    assert len(metrics["adaptation"]["readings"]) == (75 - 10) // 5 + 1  # full after 10, then every 5

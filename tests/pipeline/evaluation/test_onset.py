@@ -92,7 +92,7 @@ def test_a_checkpoint_without_a_context_is_refused(tmp_path, capsys):
     save_checkpoint(str(tmp_path / "last.pt"), {"config": config, "agent": weights})
     code = onset_cli.main(["--checkpoint", str(tmp_path / "last.pt"), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "needs a context encoder and the RAG" in err[0]
+    assert code == 2 and len(err) == 1 and "has no selection module to run online" in err[0]
 
 
 @pytest.mark.slow
