@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from pipeline.cli import BAD_INPUT, ArgumentParser, fail, finite_float
 from pipeline.cli.args import CliError, add_online_args, online_from_args
+from pipeline.evaluation.onset import METHODS
 
 
 def parse_args(argv):
@@ -37,6 +38,9 @@ def parse_args(argv):
                         help="episode length; at least HIGH + 5 s, so every onset has its 5 s window")
     parser.add_argument("--healthy-per-seed", type=int, default=16)
     parser.add_argument("--healthy-seconds", type=finite_float("healthy-seconds"), default=20.0)
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS,
+                        help="the controllers to run (online alone for a sweep of its settings)")
+    parser.add_argument("--no-figure", action="store_true", help="skip the timeline figure")
     add_online_args(parser)
     return parser.parse_args(argv)
 
@@ -108,13 +112,16 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     cells = len(tasks) * 2
     # per seed: three onset batches, two from the start, one healthy (the bar counts control steps)
-    steps_per_seed = (5 * args.seconds + args.healthy_seconds) / 0.02
+    learned = sum(m != "Ref-Only" for m in args.methods)
+    steps_per_seed = ((len(args.methods) + learned) * args.seconds
+                      + ("online" in args.methods) * args.healthy_seconds) / 0.02
     bar = tqdm(total=int(len(args.seeds) * steps_per_seed), unit="step", dynamic_ncols=True,
                desc=f"onset study: {cells} cells x {len(args.seeds)} seeds")
     study = onset_study(policy, tasks=tasks, seeds=tuple(args.seeds), onset_range=tuple(args.onset_range),
                         seconds=args.seconds, healthy_seconds=args.healthy_seconds,
                         healthy_per_seed=args.healthy_per_seed, online=online,
-                        keep_rollouts=_figure_cells(tasks), progress=bar)
+                        keep_rollouts=() if args.no_figure else _figure_cells(tasks),
+                        methods=tuple(args.methods), progress=bar)
     bar.close()
     summary = summarize(study)
     os.makedirs(args.out, exist_ok=True)

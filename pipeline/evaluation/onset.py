@@ -50,10 +50,11 @@ def _record(metrics: dict) -> dict:
 def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 8.0), seconds: float = 15.0,
                 healthy_seconds: float = 20.0, healthy_per_seed: int = 16,
                 online: OnlineSelectionConfig = OnlineSelectionConfig(), cases=tuple(CASES),
-                keep_rollouts: tuple[tuple[str, str], ...] = (), progress=None) -> dict:
+                keep_rollouts: tuple[tuple[str, str], ...] = (), methods=METHODS, progress=None) -> dict:
     """The study's episodes and its summary (``summarize``). ``policy``: a meta-SAC family
     ``Policy`` with a context (``pipeline.evaluation.policies``). ``keep_rollouts``: (task,
-    case) cells whose first seed's onset rollouts (every method) are returned for the figure."""
+    case) cells whose first seed's onset rollouts (every method) are returned for the figure.
+    ``methods``: a subset of ``METHODS`` (a sweep of the online settings runs online alone)."""
     base = policy.spec.eval_env_config()
     config = dataclasses.replace(base, episode_seconds=seconds, onset_range=tuple(onset_range))
     start = dataclasses.replace(base, episode_seconds=seconds)
@@ -66,6 +67,7 @@ def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 
                progress=progress)
     controllers = {"Ref-Only": lambda: RefOnly(), "once": lambda: policy.controller(legs, config),
                    "online": lambda: policy.online_controller(legs, online)}
+    controllers = {m: controllers[m] for m in methods}
     episodes, rollouts, healthy_runs = [], {}, []
     for seed in seeds:
         struck = {}
@@ -81,14 +83,16 @@ def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 
                     rollouts[(task, case, method)] = (data, m)
             struck[method] = [parse_faults(m["struck"]) if m.get("struck") else f
                               for f, (_, m) in zip(faults, out)]
-        for method in ("once", "online"):  # the same faults, as they struck, from the start
+        for method in [m for m in ("once", "online") if m in controllers]:  # the same faults, from the start
             out = run_episodes(faults=struck[method], config=start, seed=seed,
                                controller=controllers[method](), **run)
             for (task, case), leg, (_, m) in zip(jobs, legs, out):
                 episodes.append({"task": task, "case": case, "leg": leg, "seed": seed, "method": method,
                                  "setting": "from_start", **_record(m)})
-        out = run_episodes(faults=[Fault()] * healthy_per_seed, config=healthy, seed=seed,
-                           controller=policy.online_controller(None, online), **run)
+        out = []
+        if "online" in controllers:  # healthy robots: every decision is false
+            out = run_episodes(faults=[Fault()] * healthy_per_seed, config=healthy, seed=seed,
+                               controller=policy.online_controller(None, online), **run)
         for _, m in out:
             adaptation = m["adaptation"]
             healthy_runs.append({"seed": seed, "fell": m["fell"], "MELV": m["MELV"],
