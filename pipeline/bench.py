@@ -38,10 +38,14 @@ def bench_update_cli(args) -> dict:
           f"project {result['project_ms']:.1f} ms, plain torch {result['plain_ms']:.1f} ms, "
           f"ratio {result['ratio']:.3f} (target <= 1.15)", flush=True)
     for name, label in (("project_fused_adam", "fused Adam"), ("project_compiled", "compiled + fused Adam"),
-                        ("project_meta_redq", "Ref+MetaREDQ (10 critics)")):
+                        ("project_meta_redq", "Ref+MetaREDQ (10 critics)"),
+                        ("project_meta_redq_vmap", "Ref+MetaREDQ, vmapped critics")):
         if f"{name}_ms" in result:
+            flops = result.get(f"{name}_flops_vs_project")
+            work = f"; {flops:.2f}x the FLOPs" if flops is not None else ""
+            warm = result["warmup_s"][name]
             print(f"  {label}: {result[f'{name}_ms']:.1f} ms ({result[f'{name}_vs_project']:.2f}x of eager "
-                  f"with torch's default Adam; first 3 calls {result['warmup_s'][name]:.1f} s)", flush=True)
+                  f"with torch's default Adam{work}; first 3 calls {warm:.1f} s)", flush=True)
     return result
 
 

@@ -17,6 +17,9 @@ import time
 import torch
 from tensordict import TensorDict
 from torch import nn
+from torch.utils._python_dispatch import TorchDispatchMode
+from torch.utils._pytree import tree_map
+from torch.utils.flop_counter import flop_registry
 
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
@@ -162,6 +165,7 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
         for _ in range(3):
             fn()  # warm-up (and compilation)
         warmup_s[name] = time.perf_counter() - start
+    flops = {name: _flops(fn) for name, fn in sides.items() if name != "project_compiled"}
     times = {name: [] for name in sides}
     for _ in range(rounds):
         for name, fn in sides.items():
@@ -174,7 +178,38 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
            "rounds": rounds, "torch_threads": torch.get_num_threads(), "all_s": times,
            "warmup_s": warmup_s, "ratio": best["project"] / best["plain"]}
     out.update({f"{k}_ms": 1e3 * v for k, v in best.items()})
+    out["gflops"] = {k: v / 1e9 for k, v in flops.items()}
     for name in sides:
         if name.startswith("project_"):
             out[f"{name}_vs_project"] = best[name] / best["project"]
+            if name in flops:
+                out[f"{name}_flops_vs_project"] = flops[name] / flops["project"]
     return out
+
+
+class _MatmulFlops(TorchDispatchMode):
+    """Counts the FLOPs of every matrix product (forward and backward) by torch's own formulas
+    (``torch.utils.flop_counter.flop_registry``). Written here because ``FlopCounterMode``'s
+    module tracker tests TensorDict modules for truth, which tensordict refuses."""
+
+    def __init__(self):
+        super().__init__()
+        self.flops = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        out = func(*args, **(kwargs or {}))
+        formula = flop_registry.get(func._overloadpacket)
+        if formula is not None:
+            shapes = tree_map(lambda x: x.shape if isinstance(x, torch.Tensor) else x,
+                              (args, kwargs or {}, out))
+            self.flops += formula(*shapes[0], **shapes[1], out_val=shapes[2])
+        return out
+
+
+def _flops(step) -> float:
+    """The floating-point operations of the matrix products of one call of ``step``: a lower
+    bound on the time ratio of two steps on a machine those products keep busy, whatever the
+    batching (the ensemble issue's vmap changes the calls, not the work)."""
+    with _MatmulFlops() as counter:
+        step()
+    return float(counter.flops)

@@ -17,6 +17,11 @@ def test_bench_update_reports_each_sides_best_round():
         assert len(rounds) == 2 and all(t > 0 for t in rounds), side
         assert result[f"{side}_ms"] == pytest.approx(1e3 * min(rounds)), side  # its best round
     assert result["ratio"] == pytest.approx(min(result["all_s"]["project"]) / min(result["all_s"]["plain"]))
+    # the work each step does: ten critics do more than two, and vmapping them does the same work
+    flops = result["gflops"]
+    assert result["project_meta_redq_flops_vs_project"] > 1.5
+    assert flops["project_meta_redq_vmap"] == pytest.approx(flops["project_meta_redq"], rel=0.02)
+    assert flops["project_fused_adam"] == pytest.approx(flops["project"], rel=1e-6)
 
 
 def test_plain_step_trains_every_network():
