@@ -2,7 +2,7 @@
 
     python -m pipeline.compare --runs runs/A runs/B ... --out DIR
     python -m pipeline.compare --train [--recipes meta_sac part_sac ...] [--seeds 0 1 2]
-        [--preset quick] [--parallel 2] [--runs-dir runs/comparison] [--robot lite3 --urdf FILE] --out DIR
+        [--preset quick] [--parallel 1] [--runs-dir runs/comparison] [--robot lite3 --urdf FILE] --out DIR
 
 Each run folder holds a recipe's ``config.json`` and ``results.json`` (and
 ``metrics.csv`` and ``checkpoints/last.pt`` when it learned). ``--train`` first runs
@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--recipes", nargs="+", default=list(recipes))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--preset", default="quick")
-    parser.add_argument("--parallel", type=int, default=2, help="recipe processes at a time")
+    parser.add_argument("--parallel", type=int, default=1,
+                        help="recipe processes at a time (on 2 cores keep 1: two at once ran ~10x slower)")
     parser.add_argument("--runs-dir", default="runs/comparison")
     parser.add_argument("--inference-calls", type=int, default=300)
     parser.add_argument("--allow-mixed", nargs="+", default=[], metavar="FIELD",
