@@ -12,11 +12,11 @@ from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import make_robot
-from pipeline.world.sim import QuadrupedSim
+from pipeline.world.sim import make_sim
 
 
 def _bare(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
-    sims = [QuadrupedSim(robot, config.sim, seed=i) for i in range(num_envs)]
+    sims = [make_sim(robot, config.sim, seed=i) for i in range(num_envs)]
     gaits = [make_gait(robot, config) for _ in range(num_envs)]
     for sim, gait in zip(sims, gaits):
         sim.reset(target_vel=config.target_vel)

@@ -23,7 +23,7 @@ from pipeline.world.faults import Fault, reference_leg_avoiding
 from pipeline.world.noise import std_vector
 from pipeline.world.online_selection import OnlineSelection, OnlineSelectionConfig
 from pipeline.world.robots import LEGS
-from pipeline.world.sim import QuadrupedSim
+from pipeline.world.sim import make_sim
 
 FORMAT = "motorstuck/deploy/1"
 """``deploy.json``'s format tag; ``pipeline.export`` writes it (export imports torch, this file not)."""
@@ -111,7 +111,7 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     Algorithm 2's one reading; ``env_config.onset_seconds`` lets the fault strike mid-episode."""
     # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
     # with it sees the same command path here.
-    sim = QuadrupedSim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
+    sim = make_sim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
     gait = make_gait(robot, env_config, ref_leg=policy.config.get("initial_reference_leg", "FL"))
     rng = np.random.default_rng(seed)
     std = std_vector().astype(np.float32) if noise else np.zeros(keys.STATE_DIM, dtype=np.float32)

@@ -21,7 +21,7 @@ from pipeline.world.command import DEFAULT_RESIDUAL_BOUND, compose_command
 from pipeline.world.env_config import EnvConfig, make_gait
 from pipeline.world.faults import make_fault, parse_faults, sample_angle
 from pipeline.world.robots import make_robot
-from pipeline.world.sim import QuadrupedSim, SimConfig
+from pipeline.world.sim import SimConfig, make_sim
 
 
 class MotorStuckQuadrupedEnv(gym.Env):
@@ -39,7 +39,7 @@ class MotorStuckQuadrupedEnv(gym.Env):
                                 speed=speed, heading=heading)
         self.fixed = self._fault(stuck or {}, faults)
         self.tasks, self.level = tuple(tasks), level
-        self.sim = QuadrupedSim(self.robot, self.config.sim)
+        self.sim = make_sim(self.robot, self.config.sim)
         self.gait = make_gait(self.robot, self.config, ref_leg=ref_leg)
         self.bound = residual_bound
         box = lambda n: gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)  # noqa: E731

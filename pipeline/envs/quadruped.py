@@ -24,7 +24,7 @@ from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig, onset_rng
 from pipeline.world.faults import Fault
 from pipeline.world.robots import NUM_JOINTS, RobotSpec
-from pipeline.world.sim import QuadrupedSim
+from pipeline.world.sim import make_sim
 from transforms.reset import reset_mask
 
 # Float entries the env emits every step, with their sizes; the first ones are the
@@ -46,7 +46,7 @@ class QuadrupedEnv(EnvBase):
                  seed: int = 0):
         super().__init__(device="cpu", batch_size=torch.Size([num_envs]))
         self.robot, self.config, self.num_envs = robot, config, num_envs
-        self.sims = [QuadrupedSim(robot, config.sim, seed=seed + i) for i in range(num_envs)]
+        self.sims = [make_sim(robot, config.sim, seed=seed + i) for i in range(num_envs)]
         self._onset_rngs = [onset_rng(seed + i) for i in range(num_envs)]
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._last: list[dict] = [{} for _ in range(num_envs)]
