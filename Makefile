@@ -1,4 +1,4 @@
-# make test: create .venv, install the project with its test and ray extras, run ruff and the fast tier.
+# make test: create .venv, install the project with its test, ray and sim2sim extras, run ruff and the fast tier.
 # make test-slow: the slow tier (marker slow: every recipe end to end, scenario figures, Ray, kill tests).
 # make train: meta-SAC at the quick preset (recipes/meta_sac.py), results in runs/<run>/.
 VENV ?= .venv
@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml Makefile
 	$(PY) -m pip install -q --upgrade pip
 	# A CPU build of torch first: on these machines this wheel is local. Never a CUDA build.
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[test,ray]'
+	$(PY) -m pip install -q -e '.[test,ray,sim2sim]'
 	touch $(STAMP)
 
 test: $(STAMP)
