@@ -4,6 +4,7 @@
         [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
         [--no-noise] [--no-adapt] [--seed N] --out OUT
         [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
+        [--engine pybullet|mujoco]
 
 Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
 and z, the causal Butterworth filter on the residual, linear interpolation of the
@@ -31,7 +32,14 @@ from pipeline.cli import (
     fault_from_args,
     finite_float,
 )
-from pipeline.cli.args import add_onset_args, add_selection_args, check_onset, selection_from_args
+from pipeline.cli.args import (
+    add_engine_args,
+    add_onset_args,
+    add_selection_args,
+    check_engine,
+    check_onset,
+    selection_from_args,
+)
 from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
 from pipeline.evaluation.records import project_relative, write_outputs
 from pipeline.world.command_filter import FilterConfig
@@ -56,6 +64,7 @@ def parse_args(argv):
     parser.add_argument("--no-adapt", action="store_true", help="keep z = 0 and the reference leg FL")
     add_onset_args(parser)
     add_selection_args(parser)
+    add_engine_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -81,12 +90,14 @@ def main(argv: list[str] | None = None) -> int:
         robot = make_robot(policy.config["robot"], args.urdf)
         fault = fault_from_args(args, robot)
         check_onset(args, fault)
+        check_engine(args)
         if args.no_adapt and args.selection == "online":
             raise CliError("--no-adapt keeps z = 0 and the leg FL, --selection online reads them; valid: one")
         online = selection_from_args(args)
     except BAD_INPUT as err:
         return fail(err)
-    sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ))
+    sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ),
+                    engine=args.engine)
     env_config = EnvConfig(sim=sim, episode_seconds=args.seconds, speed=policy.config["speed"],
                            heading=policy.config["heading"], onset_seconds=args.onset,
                            onset_lock=args.onset_lock)
@@ -97,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     metrics.update({"policy": "onnx", "onnx_dir": project_relative(args.onnx), "robot": robot.name,
                     "stuck": fault.as_dict(), "fault": fault.specs(), "speed": env_config.speed,
                     "heading": env_config.heading,
-                    "seed": args.seed, "sim_hz": args.sim_hz, "control_hz": CONTROL_HZ,
+                    "seed": args.seed, "sim_hz": args.sim_hz, "control_hz": CONTROL_HZ, "engine": args.engine,
                     "filter": {"order": filter_config.order, "cutoff_hz": filter_config.cutoff_hz,
                                "enabled": filter_config.enabled},
                     "interpolation": not args.no_interpolation,

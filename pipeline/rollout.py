@@ -4,6 +4,7 @@
         [--stuck FL_knee=1.8 ...] [--fault FL_knee=free HR_hip=weak:0.3 ...] [--seconds 10]
         [--speed V] [--heading RHO] [--terrain flat|rough] [--seed N] --out DIR
         [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
+        [--engine pybullet|mujoco]
 
 Every angle is in the paper's convention (standing: ab 0, hip -0.9, knee 1.8).
 Bad input gets one error line and exit code 2 before anything is written; the
@@ -28,7 +29,14 @@ from pipeline.cli import (
     fault_from_args,
     finite_float,
 )
-from pipeline.cli.args import add_onset_args, add_selection_args, check_onset, selection_from_args
+from pipeline.cli.args import (
+    add_engine_args,
+    add_onset_args,
+    add_selection_args,
+    check_engine,
+    check_onset,
+    selection_from_args,
+)
 from pipeline.evaluation.episodes import run_episode
 from pipeline.evaluation.records import write_outputs
 from pipeline.world.env_config import EnvConfig
@@ -55,6 +63,7 @@ def parse_args(argv: list[str] | None):
     parser.add_argument("--ref-leg", default="FL", choices=LEGS, help="the RAG's reference leg")
     add_onset_args(parser)
     add_selection_args(parser)
+    add_engine_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -71,13 +80,14 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
     if not 0.0 < args.seconds <= 600.0:
         raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
     check_onset(args, fault)
+    check_engine(args)
     if args.selection == "online" and args.policy in POLICIES:
         raise CliError(f"--selection online needs a checkpoint with a context encoder; {args.policy} has no "
                        "selection module; valid: --selection once")
     args.online = selection_from_args(args)
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise CliError(f"--out {args.out} exists and is not a directory")
-    config = EnvConfig(sim=SimConfig(terrain=args.terrain), episode_seconds=args.seconds,
+    config = EnvConfig(sim=SimConfig(terrain=args.terrain, engine=args.engine), episode_seconds=args.seconds,
                        speed=args.speed, heading=args.heading, onset_seconds=args.onset,
                        onset_lock=args.onset_lock)
     return robot, fault, config

@@ -131,3 +131,24 @@ def check_onset(args, fault: Fault) -> None:
                        f"({args.seconds})")
     if args.onset is not None and not fault.joints:
         raise CliError("--onset needs a fault; valid: --stuck JOINT=ANGLE or --fault JOINT=KIND[:VALUE]")
+
+
+def add_engine_args(parser: argparse.ArgumentParser) -> None:
+    """``--engine pybullet|mujoco``: the physics engine of the sim (``pipeline.world.sim``)."""
+    from pipeline.world.sim import ENGINES
+
+    parser.add_argument("--engine", default="pybullet", choices=ENGINES,
+                        help="physics engine: pybullet (training, every figure) or mujoco (sim-to-sim; "
+                             "needs the sim2sim extra)")
+
+
+def check_engine(args) -> None:
+    """One line for MuJoCo without its package, or on a terrain it has no world for."""
+    if args.engine != "mujoco":
+        return
+    from pipeline.world.mujoco_sim import require_mujoco
+
+    require_mujoco()
+    if getattr(args, "terrain", "flat") != "flat":
+        raise CliError(f"terrain {args.terrain!r} has no MuJoCo world yet; valid: --terrain flat with "
+                       "--engine mujoco")

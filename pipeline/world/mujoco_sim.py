@@ -35,6 +35,11 @@ HOLD_SOLREF = (0.002, 1.0)
 0.02 s lets a loaded knee sag by several hundredths of a radian)."""
 
 
+def require_mujoco() -> None:
+    """``BadInput`` naming the extra to install when mujoco is missing."""
+    _import_mujoco()
+
+
 def _import_mujoco():
     try:
         import mujoco
