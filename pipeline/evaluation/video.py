@@ -1,0 +1,126 @@
+"""A rollout as a video (``--video FILE.mp4`` on ``pipeline.rollout`` and ``pipeline.deploy``).
+
+The recorded episode (``rollout.npz``'s base pose and joint angles per control step) is
+replayed pose by pose in a PyBullet world of its own and rendered headless with PyBullet's
+TinyRenderer, which needs no GL: one frame per 50 Hz step (50 fps), the camera following the
+base, the links below each stuck joint drawn red as in the paper's Fig. 7, and a caption line
+(method, fault, time, forward speed). Replaying, not rendering inside the sim, makes one
+renderer serve every engine (a MuJoCo rollout is replayed the same way) and keeps the sim's
+hot loop free of rendering. Torch-free, so the deploy command can write one.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from pipeline.world.errors import BadInput
+from pipeline.world.faults import Fault
+from pipeline.world.quiet import quiet_fd
+from pipeline.world.robots import JOINT_NAMES, RobotSpec
+
+FPS = 50
+WIDTH, HEIGHT = 640, 360
+STUCK_RGBA = (0.85, 0.1, 0.1, 1.0)
+CAMERA = {"distance": 1.1, "yaw": 50.0, "pitch": -20.0}
+"""Behind and beside the robot, a little above, looking at the base (degrees)."""
+
+
+def _imageio():
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401  (the writer's ffmpeg binary)
+    except ImportError:
+        raise BadInput("--video needs imageio and imageio-ffmpeg; valid: pip install -e '.[sim2sim]' "
+                       "(make test installs them)") from None
+    return imageio
+
+
+def check_video_path(path: str | None) -> None:
+    """One line for a video file that is not an .mp4 or whose folder does not exist (and for
+    missing packages), before anything runs."""
+    if path is None:
+        return
+    if not path.endswith(".mp4"):
+        raise BadInput(f"--video {path} is not an .mp4 file; valid: a path ending in .mp4")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise BadInput(f"--video {path}: folder {folder} does not exist")
+    _imageio()
+
+
+def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: str, *,
+                width: int = WIDTH, height: int = HEIGHT) -> dict:
+    """Render ``data`` (``rollout.npz``'s arrays) to ``path``; returns frames, size and the
+    render's wall time. The file appears only when it is complete."""
+    import pybullet
+    import pybullet_data
+    from PIL import Image, ImageDraw
+    from pybullet_utils import bullet_client
+
+    imageio = _imageio()
+    started = time.perf_counter()
+    with quiet_fd(1):
+        p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+    try:
+        p.setAdditionalSearchPath(pybullet_data.getDataPath())
+        p.loadURDF("plane.urdf")
+        body = p.loadURDF(robot.urdf, [0, 0, robot.base_height], flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        joints = _joint_indices(p, body, robot)
+        for name in fault.joints:  # the stuck (or faulty) joint's child link and what hangs below it
+            for link in _links_below(p, body, joints[JOINT_NAMES.index(name)]):
+                p.changeVisualShape(body, link, rgbaColor=STUCK_RGBA, textureUniqueId=-1)
+        projection = p.computeProjectionMatrixFOV(fov=55.0, aspect=width / height, nearVal=0.05, farVal=20.0)
+        folder = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".video.", suffix=".mp4")
+        os.close(fd)
+        steps = len(data["t"])
+        heading = np.asarray(data["target_vel"][0], dtype=np.float64)
+        heading = heading / max(np.linalg.norm(heading), 1e-9)
+        try:
+            with imageio.get_writer(tmp, fps=FPS, codec="libx264", quality=6, macro_block_size=2,
+                                    ffmpeg_log_level="error") as writer:
+                for k in range(steps):
+                    base = np.asarray(data["base_pos"][k], dtype=np.float64)
+                    quat = p.getQuaternionFromEuler(data["base_rpy"][k])
+                    p.resetBasePositionAndOrientation(body, base, quat)
+                    for j, qj in zip(joints, robot.to_urdf(np.asarray(data["q"][k], dtype=np.float64))):
+                        p.resetJointState(body, j, qj)
+                    view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=base, upAxisIndex=2,
+                                                               roll=0.0, **CAMERA)
+                    _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection,
+                                                        renderer=pybullet.ER_TINY_RENDERER)
+                    frame = Image.fromarray(np.reshape(rgba, (height, width, 4))[..., :3].astype(np.uint8))
+                    speed = float(np.asarray(data["base_lin_vel"][k])[:2] @ heading)
+                    ImageDraw.Draw(frame).text((8, 6), f"{caption}   t = {data['t'][k]:5.2f} s   "
+                                                       f"v = {speed:+.2f} m/s", fill=(0, 0, 0))
+                    writer.append_data(np.asarray(frame))
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+    finally:
+        p.disconnect()
+    return {"file": path, "frames": steps, "fps": FPS, "width": width, "height": height,
+            "render_s": round(time.perf_counter() - started, 2), "episode_s": round(steps / FPS, 2)}
+
+
+def _joint_indices(p, body, robot: RobotSpec) -> list[int]:
+    by_name = {p.getJointInfo(body, j)[1].decode(): j for j in range(p.getNumJoints(body))}
+    return [by_name[n] for n in robot.urdf_joint_names]
+
+
+def _links_below(p, body, link: int) -> list[int]:
+    """``link`` and every link whose chain of parents reaches it."""
+    parents = {j: p.getJointInfo(body, j)[16] for j in range(p.getNumJoints(body))}
+    out = [link]
+    for j in parents:
+        k = j
+        while k >= 0 and k != link:
+            k = parents[k]
+        if k == link and j != link:
+            out.append(j)
+    return out
