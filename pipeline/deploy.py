@@ -36,12 +36,14 @@ from pipeline.cli.args import (
     add_engine_args,
     add_onset_args,
     add_selection_args,
+    add_video_args,
     check_engine,
     check_onset,
     selection_from_args,
 )
 from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
 from pipeline.evaluation.records import project_relative, write_outputs
+from pipeline.evaluation.video import check_video_path, write_video
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.robots import JOINT_NAMES, make_robot
@@ -65,6 +67,7 @@ def parse_args(argv):
     add_onset_args(parser)
     add_selection_args(parser)
     add_engine_args(parser)
+    add_video_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -91,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         fault = fault_from_args(args, robot)
         check_onset(args, fault)
         check_engine(args)
+        check_video_path(args.video)
         if args.no_adapt and args.selection == "online":
             raise CliError("--no-adapt keeps z = 0 and the leg FL, --selection online reads them; valid: one")
         online = selection_from_args(args)
@@ -114,6 +118,10 @@ def main(argv: list[str] | None = None) -> int:
                     "interpolation": not args.no_interpolation,
                     "observation_noise": not args.no_noise, "joint_names": list(JOINT_NAMES)})
     stuck = fault.label()
+    if args.video:
+        caption = f"ONNX {policy.config.get('method', 'policy')}, {stuck}, {args.engine}"
+        metrics["video"] = write_video(args.video, data, robot, fault, caption)
+        metrics["video"]["file"] = project_relative(args.video)
     write_outputs(args.out, data, metrics, f"ONNX deploy on {robot.name} ({stuck}), {args.sim_hz} Hz motors")
     adapt = metrics.get("adaptation")
     if adapt and adapt.get("selection") == "online":

@@ -33,12 +33,14 @@ from pipeline.cli.args import (
     add_engine_args,
     add_onset_args,
     add_selection_args,
+    add_video_args,
     check_engine,
     check_onset,
     selection_from_args,
 )
 from pipeline.evaluation.episodes import run_episode
-from pipeline.evaluation.records import write_outputs
+from pipeline.evaluation.records import project_relative, write_outputs
+from pipeline.evaluation.video import check_video_path, write_video
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import LEGS, RobotSpec, make_robot
@@ -64,6 +66,7 @@ def parse_args(argv: list[str] | None):
     add_onset_args(parser)
     add_selection_args(parser)
     add_engine_args(parser)
+    add_video_args(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -81,6 +84,7 @@ def validate(args) -> tuple[RobotSpec, Fault, EnvConfig]:
         raise CliError(f"seconds {args.seconds} is out of range; valid: more than 0, at most 600")
     check_onset(args, fault)
     check_engine(args)
+    check_video_path(args.video)
     if args.selection == "online" and args.policy in POLICIES:
         raise CliError(f"--selection online needs a checkpoint with a context encoder; {args.policy} has no "
                        "selection module; valid: --selection once")
@@ -118,6 +122,10 @@ def main(argv: list[str] | None = None) -> int:
                     "seed": args.seed, "sim": dataclasses.asdict(config.sim)})
     stuck = fault.label()
     title = f"{policy_name} on {robot.name} ({stuck}), target {config.speed} m/s at {config.heading} rad"
+    if args.video:
+        caption = f"{policy_name}, {stuck}, {config.sim.engine}"
+        metrics["video"] = write_video(args.video, data, robot, fault, caption)
+        metrics["video"]["file"] = project_relative(args.video)
     write_outputs(args.out, data, metrics, title)
     dx, dy = metrics["distance"]
     print(f"{policy_name} {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "

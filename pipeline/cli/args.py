@@ -152,3 +152,9 @@ def check_engine(args) -> None:
     if getattr(args, "terrain", "flat") != "flat":
         raise CliError(f"terrain {args.terrain!r} has no MuJoCo world yet; valid: --terrain flat with "
                        "--engine mujoco")
+
+
+def add_video_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--video", default=None, metavar="FILE.mp4",
+                        help="also write the episode as a 50 fps video (640x360, headless; needs the "
+                             "sim2sim extra)")

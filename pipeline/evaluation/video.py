@@ -7,6 +7,13 @@ base, the links below each stuck joint drawn red as in the paper's Fig. 7, and a
 (method, fault, time, forward speed). Replaying, not rendering inside the sim, makes one
 renderer serve every engine (a MuJoCo rollout is replayed the same way) and keeps the sim's
 hot loop free of rendering. Torch-free, so the deploy command can write one.
+
+Why it looks as it does: TinyRenderer is a software rasterizer whose cost is the pixels it
+fills. The textured ground plane alone took 120 ms a frame and the robot's visual meshes 80 ms
+(640x360), seven times real time. So the robot is drawn from its collision shapes (boxes,
+cylinders, spheres: the shapes the physics uses) and the ground is a checkerboard computed in
+numpy, one ray per pixel onto z = 0; the robot's pixels come from the renderer's segmentation
+mask.
 """
 
 from __future__ import annotations
@@ -24,9 +31,16 @@ from pipeline.world.robots import JOINT_NAMES, RobotSpec
 
 FPS = 50
 WIDTH, HEIGHT = 640, 360
+FOV = 55.0
+"""Vertical field of view (degrees)."""
+BODY_RGBA = (0.55, 0.58, 0.62, 1.0)
 STUCK_RGBA = (0.85, 0.1, 0.1, 1.0)
 CAMERA = {"distance": 1.1, "yaw": 50.0, "pitch": -20.0}
 """Behind and beside the robot, a little above, looking at the base (degrees)."""
+TILE = 0.5
+"""The ground checkerboard's square (m): the robot's speed reads off it."""
+GROUND = (np.array([235, 235, 240]), np.array([170, 190, 220]))
+SKY = np.array([245, 248, 252])
 
 
 def _imageio():
@@ -57,7 +71,6 @@ def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: 
     """Render ``data`` (``rollout.npz``'s arrays) to ``path``; returns frames, size and the
     render's wall time. The file appears only when it is complete."""
     import pybullet
-    import pybullet_data
     from PIL import Image, ImageDraw
     from pybullet_utils import bullet_client
 
@@ -65,15 +78,19 @@ def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: 
     started = time.perf_counter()
     with quiet_fd(1):
         p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+    shapes = tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False)
     try:
-        p.setAdditionalSearchPath(pybullet_data.getDataPath())
-        p.loadURDF("plane.urdf")
-        body = p.loadURDF(robot.urdf, [0, 0, robot.base_height], flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        with shapes:
+            shapes.write(shapes_as_visuals(robot.urdf))
+        body = p.loadURDF(shapes.name, [0, 0, robot.base_height])
         joints = _joint_indices(p, body, robot)
+        for link in range(-1, p.getNumJoints(body)):
+            p.changeVisualShape(body, link, rgbaColor=BODY_RGBA)
         for name in fault.joints:  # the stuck (or faulty) joint's child link and what hangs below it
             for link in _links_below(p, body, joints[JOINT_NAMES.index(name)]):
-                p.changeVisualShape(body, link, rgbaColor=STUCK_RGBA, textureUniqueId=-1)
-        projection = p.computeProjectionMatrixFOV(fov=55.0, aspect=width / height, nearVal=0.05, farVal=20.0)
+                p.changeVisualShape(body, link, rgbaColor=STUCK_RGBA)
+        projection = p.computeProjectionMatrixFOV(fov=FOV, aspect=width / height, nearVal=0.05, farVal=20.0)
+        rays = _camera_rays(width, height)
         folder = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".video.", suffix=".mp4")
         os.close(fd)
@@ -91,19 +108,24 @@ def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: 
                         p.resetJointState(body, j, qj)
                     view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=base, upAxisIndex=2,
                                                                roll=0.0, **CAMERA)
-                    _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection,
-                                                        renderer=pybullet.ER_TINY_RENDERER)
-                    frame = Image.fromarray(np.reshape(rgba, (height, width, 4))[..., :3].astype(np.uint8))
+                    _, _, rgba, _, seg = p.getCameraImage(width, height, view, projection, shadow=0,
+                                                          renderer=pybullet.ER_TINY_RENDERER)
+                    image = _ground(view, rays)
+                    robot_px = np.reshape(seg, (height, width)) >= 0
+                    image[robot_px] = np.reshape(rgba, (height, width, 4))[..., :3][robot_px]
+                    frame = Image.fromarray(image)
                     speed = float(np.asarray(data["base_lin_vel"][k])[:2] @ heading)
                     ImageDraw.Draw(frame).text((8, 6), f"{caption}   t = {data['t'][k]:5.2f} s   "
                                                        f"v = {speed:+.2f} m/s", fill=(0, 0, 0))
                     writer.append_data(np.asarray(frame))
+            os.chmod(tmp, 0o644)  # mkstemp's 0600 is for the half-written file only
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):
                 os.remove(tmp)
     finally:
         p.disconnect()
+        os.remove(shapes.name)
     return {"file": path, "frames": steps, "fps": FPS, "width": width, "height": height,
             "render_s": round(time.perf_counter() - started, 2), "episode_s": round(steps / FPS, 2)}
 
@@ -124,3 +146,44 @@ def _links_below(p, body, link: int) -> list[int]:
         if k == link and j != link:
             out.append(j)
     return out
+
+
+def shapes_as_visuals(urdf: str) -> str:
+    """The URDF's text with each link's visual replaced by its collision geometry (no meshes
+    to load or fill)."""
+    import re
+
+    with open(urdf) as f:
+        text = f.read()
+
+    def link(match):
+        block = re.sub(r"<visual>.*?</visual>", "", match.group(0), flags=re.S)
+        collision = re.search(r"<collision>(.*?)</collision>", block, re.S)
+        if collision is None:
+            return block
+        return block.replace("<collision>", f"<visual>{collision.group(1)}</visual><collision>", 1)
+
+    return re.sub(r"<link\b.*?</link>", link, text, flags=re.S)
+
+
+def _camera_rays(width: int, height: int) -> np.ndarray:
+    """(height, width, 3) each pixel's ray in camera coordinates (x right, y up, looking at -z)."""
+    half = np.tan(np.radians(FOV) / 2)
+    x = (2 * (np.arange(width) + 0.5) / width - 1) * half * width / height
+    y = (1 - 2 * (np.arange(height) + 0.5) / height) * half
+    return np.stack(np.broadcast_arrays(x[None, :], y[:, None], -np.ones((height, 1))), -1)
+
+
+def _ground(view, rays: np.ndarray) -> np.ndarray:
+    """The checkerboard ground (and sky) seen through ``view`` (PyBullet's column-major 4x4)."""
+    world_to_cam = np.asarray(view, dtype=np.float64).reshape(4, 4).T
+    rot, shift = world_to_cam[:3, :3], world_to_cam[:3, 3]
+    eye = -rot.T @ shift
+    dirs = rays @ rot  # each ray in world coordinates (rot.T @ d, row-wise)
+    down = dirs[..., 2] < -1e-6
+    s = np.where(down, -eye[2] / np.where(down, dirs[..., 2], -1.0), 0.0)
+    hit = eye[:2] + s[..., None] * dirs[..., :2]
+    cell = (np.floor(hit[..., 0] / TILE) + np.floor(hit[..., 1] / TILE)).astype(np.int64) % 2
+    image = np.where(cell[..., None] == 0, GROUND[0], GROUND[1])
+    image[~down | (s > 30.0)] = SKY
+    return image.astype(np.uint8)
