@@ -20,7 +20,7 @@ from pipeline.learn.checkpoint import save_checkpoint
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault, parse_stuck
-from pipeline.world.robots import make_robot
+from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 from transforms import ObservationNoise
 
@@ -234,3 +234,35 @@ def test_deploy_cli_online_with_onset_writes_the_modules_record(exported, tmp_pa
     metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert metrics["onset_step"] == 25 and metrics["adaptation"]["selection"] == "online"
     assert len(metrics["adaptation"]["readings"]) == (75 - 10) // 5 + 1  # full after 10, then every 5
+
+
+def test_the_same_onnx_policy_runs_in_both_engines_through_one_deploy_loop(exported):
+    pytest.importorskip("mujoco")
+    _, out = exported
+    policy = loop.OnnxPolicy(str(out))
+    runs = {}
+    for engine in ("pybullet", "mujoco"):
+        config = EnvConfig(sim=SimConfig(engine=engine), episode_seconds=0.6)
+        runs[engine] = loop.run_deploy(policy, make_robot("a1"), parse_stuck(["FR_knee=2.0"]), config, seed=1)
+    (a, ma), (b, mb) = runs["pybullet"], runs["mujoco"]
+    assert set(a) == set(b) and all(np.shape(a[k]) == np.shape(b[k]) for k in a)
+    assert ma["adaptation"]["adapt_steps"] == mb["adaptation"]["adapt_steps"] == 10
+    assert not np.allclose(a["q"], b["q"])  # two engines, not one run twice
+    knee = JOINT_NAMES.index("FR_knee")  # held in both, within the stuck-joint tolerance
+    assert np.abs(a["q"][:, knee] - 2.0).max() < 0.02 and np.abs(b["q"][:, knee] - 2.0).max() < 0.02
+
+
+@pytest.mark.slow
+def test_sim2sim_writes_its_table_and_figure(exported, tmp_path):
+    pytest.importorskip("mujoco")
+    from pipeline import sim2sim
+
+    _, out = exported
+    assert sim2sim.main(["--onnx", str(out), "--out", str(tmp_path / "s"), "--seeds", "0",
+                         "--seconds", "0.4"]) == 0
+    record = json.loads((tmp_path / "s" / "sim2sim.json").read_text())
+    rows = record["table"]
+    assert len(rows) == 16 * 2 + 1  # 16 cells x (Ref-Only, policy) + healthy Ref-Only
+    assert all("pybullet" in r and "mujoco" in r for r in rows)
+    assert (tmp_path / "s" / "sim2sim.png").stat().st_size > 10_000
+    assert "MELV ratio" in (tmp_path / "s" / "sim2sim.md").read_text()
