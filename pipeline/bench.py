@@ -1,6 +1,6 @@
 """Benchmarks (not timed tests).
 
-    python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--json FILE]
+    python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--engine mujoco] [--json FILE]
     python -m pipeline.bench update [--threads N] [--no-compile] [--json FILE]
     python -m pipeline.bench loop [--robot a1|lite3] [--rounds N] [--no-ray] [--json FILE]
     python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
@@ -8,7 +8,8 @@
 ``env`` measures, in one run on the same robot and sim settings, (a) a bare loop
 over ``QuadrupedSim`` driven by the numpy gait (no torch) and (b) the full TorchRL
 env with FaultInjection, ObservationNoise and RAGResidual under ``env.rollout``,
-and prints control steps/s for both and the ratio b/a (target: at least 0.85).
+and prints control steps/s for both and the ratio b/a (target: at least 0.85); with
+``--engine mujoco`` on the MuJoCo engine, and the bare loop on MuJoCo against PyBullet.
 The two are interleaved over several rounds and the best round of each is kept,
 so a burst of load from other processes on this shared machine hurts neither.
 ``update``, ``loop`` and ``inference`` are described in ``pipeline.benchmarks.update``,
@@ -25,6 +26,7 @@ import torch
 
 from pipeline.benchmarks.env import bench_env
 from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, add_robot_args, fail, robot_from_args
+from pipeline.world.sim import ENGINES
 
 
 def bench_update_cli(args) -> dict:
@@ -79,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     env.add_argument("--num-envs", type=int, nargs="+", default=[1, 8],
                      help="robots per env (each value measured in the same run)")
     env.add_argument("--json", default=None, help="also write the figures to this file")
+    env.add_argument("--engine", default="pybullet", choices=ENGINES,
+                     help="the sim's engine; mujoco also times it against PyBullet in the same run")
     upd = sub.add_parser("update", help="one meta-SAC gradient step: project vs plain torch")
     upd.add_argument("--steps", type=int, default=10, help="gradient steps per round")
     upd.add_argument("--rounds", type=int, default=10,

@@ -3,6 +3,7 @@ of each kept; control steps/s and their ratio (target at least 0.85)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import torch
@@ -12,7 +13,7 @@ from pipeline.world import keys
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import Fault
 from pipeline.world.robots import make_robot
-from pipeline.world.sim import make_sim
+from pipeline.world.sim import SimConfig, make_sim
 
 
 def _bare(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
@@ -54,7 +55,8 @@ def _torchrl(robot, config: EnvConfig, steps: int, num_envs: int) -> float:
 
 def bench_env(args, robot) -> dict:
     torch.set_num_threads(1)
-    config = EnvConfig()
+    engine = getattr(args, "engine", "pybullet")
+    config = EnvConfig(sim=SimConfig(engine=engine))
     rows = []
     for n in args.num_envs:
         bare, full = [], []
@@ -64,14 +66,32 @@ def bench_env(args, robot) -> dict:
         row = {"num_envs": n, "bare_steps_per_s": max(bare), "torchrl_steps_per_s": max(full),
                "ratio": max(full) / max(bare), "bare_all": bare, "torchrl_all": full}
         rows.append(row)
-        print(f"robot {robot.name}, {n} robot(s) per env: bare PyBullet+gait "
+        print(f"robot {robot.name}, {n} robot(s) per env: bare {engine}+gait "
               f"{row['bare_steps_per_s']:.1f} steps/s, TorchRL env {row['torchrl_steps_per_s']:.1f} "
               f"steps/s, ratio {row['ratio']:.3f} (target >= 0.85)", flush=True)
-    out = {"robot": robot.name, "steps_per_round": args.steps, "rounds": args.rounds,
+    out = {"robot": robot.name, "engine": engine, "steps_per_round": args.steps, "rounds": args.rounds,
            "sim_hz": config.sim.sim_hz, "action_repeat": config.sim.action_repeat, "rows": rows}
     if robot.name != "a1":
         out["vs_a1"] = against_a1(robot, config, args.steps, args.rounds)
+    if engine != "pybullet":
+        out["vs_pybullet"] = against_pybullet(robot, config, args.steps, args.rounds)
     return out
+
+
+def against_pybullet(robot, config: EnvConfig, steps: int, rounds: int) -> dict:
+    """The bare loop (one robot, the RAG's gait) on ``config``'s engine and on PyBullet,
+    interleaved: control steps/s of each and the engine's cost relative to PyBullet's."""
+    engine = config.sim.engine
+    pybullet = dataclasses.replace(config, sim=dataclasses.replace(config.sim, engine="pybullet"))
+    sides = {engine: [], "pybullet": []}
+    for _ in range(rounds):
+        for name, cfg in ((engine, config), ("pybullet", pybullet)):
+            sides[name].append(_bare(robot, cfg, steps, 1))
+    best = {k: max(v) for k, v in sides.items()}
+    cost = best["pybullet"] / best[engine]  # time per step relative to PyBullet's
+    print(f"bare loop, control steps/s: {engine} {best[engine]:.0f}, pybullet {best['pybullet']:.0f}; "
+          f"a {engine} step costs {cost:.2f}x a PyBullet step", flush=True)
+    return {"steps_per_s": best, "all": sides, "step_cost_vs_pybullet": cost}
 
 
 def against_a1(robot, config: EnvConfig, steps: int, rounds: int) -> dict:

@@ -110,6 +110,19 @@ def test_env_benchmark_runs_and_writes_json(tmp_path):
         assert row["torchrl_steps_per_s"] == max(row["torchrl_all"])
 
 
+def test_env_benchmark_on_mujoco_times_it_against_pybullet(tmp_path):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "bench.json"
+    assert bench.main(["env", "--steps", "5", "--rounds", "2", "--num-envs", "1", "--engine", "mujoco",
+                       "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    vs = result["vs_pybullet"]
+    assert result["engine"] == "mujoco" and set(vs["steps_per_s"]) == {"mujoco", "pybullet"}
+    assert len(vs["all"]["mujoco"]) == len(vs["all"]["pybullet"]) == 2  # interleaved rounds
+    speed = vs["steps_per_s"]
+    assert vs["step_cost_vs_pybullet"] == pytest.approx(speed["pybullet"] / speed["mujoco"])
+
+
 def _short_faulty_env():
     return make_env(make_robot("a1"), SHORT, tasks=["FL_knee"])
 
