@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=finite_float("seconds"), default=10.0)
     args = parser.parse_args(argv)
     from pipeline.deployment.loop import OnnxPolicy
-    from pipeline.evaluation.sim2sim import SPLITS, sim2sim, summary
+    from pipeline.deployment.sim2sim import SPLITS, sim2sim, summary
     from pipeline.world.mujoco_sim import require_mujoco
     from pipeline.world.robots import make_robot
 

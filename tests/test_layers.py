@@ -86,7 +86,7 @@ def test_imports_follow_the_layers(path):
 
 def test_top_level_of_pipeline_holds_only_entry_points():
     assert ENTRY_POINTS == {"rollout", "evaluate", "compare", "export", "deploy", "bench", "figures",
-                            "side_by_side"}
+                            "side_by_side", "onset", "sim2sim"}
     for name in ENTRY_POINTS:
         tree = ast.parse((ROOT / "pipeline" / f"{name}.py").read_text())
         functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
