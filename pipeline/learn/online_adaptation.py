@@ -11,22 +11,22 @@ from __future__ import annotations
 import torch
 
 from pipeline.envs.stack import find_rag
+from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.agent import Agent
 from pipeline.learn.buffers import context_vector
-from pipeline.world import keys
 from pipeline.world.online_selection import OnlineSelection, OnlineSelectionConfig
 
 
-class OnlineAdaptive:
+class OnlineAdaptive(Adaptive):
     """A controller for ``pipeline.evaluation.episodes.run_episodes``: the learned policy with
-    the online selection module."""
+    the online selection module (Algorithm 2's ``act``, its own context and decisions)."""
 
     name = "ref+metarl-online"
 
     def __init__(self, agent: Agent, *, config: OnlineSelectionConfig = OnlineSelectionConfig(),
                  true_legs: list[str] | None = None):
-        self.agent, self.config, self.true_legs = agent, config, true_legs
-        self.actor = agent.deterministic_actor()
+        super().__init__(agent, true_legs=true_legs)
+        self.config = config
 
     def reset(self, env) -> None:
         self.rag = find_rag(env)
@@ -39,11 +39,6 @@ class OnlineAdaptive:
         self.z = torch.zeros(n, self.agent.config.latent_dim)
         self.modules = [OnlineSelection(self.config, reference_leg="FL") for _ in range(n)]
         self.step = 0
-
-    @torch.no_grad()
-    def act(self, td):
-        td.set(keys.Z, self.z)
-        return td.set(keys.ACTION, self.actor(td[keys.OBSERVATION_ACTOR], self.z))
 
     @torch.no_grad()
     def observe(self, td, env) -> None:

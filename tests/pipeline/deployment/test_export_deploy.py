@@ -79,9 +79,8 @@ def test_parity_on_real_rollout_inputs(exported):
     assert np.abs(policy.leg_probs(z) - probs.numpy()).max() <= PARITY_TOL
 
 
-@pytest.mark.parametrize("ramp", [False, True])
-def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported, monkeypatch, ramp):
-    agent, out = exported
+def _noiseless_episodes(monkeypatch):
+    """The torch episodes without Table III's noise, so they see the deploy loop's states."""
     make_env = episodes.make_env
 
     def noiseless(*args, **kwargs):
@@ -92,6 +91,12 @@ def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported,
         return env
 
     monkeypatch.setattr(episodes, "make_env", noiseless)
+
+
+@pytest.mark.parametrize("ramp", [False, True])
+def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported, monkeypatch, ramp):
+    agent, out = exported
+    _noiseless_episodes(monkeypatch)
     robot, fault = make_robot("a1"), parse_stuck(["HL_knee=2.1"])
     config = EnvConfig(sim=SimConfig(command_ramp=ramp), episode_seconds=1.0)  # ramp: trained with it
     controller = Adaptive(agent, adapt_steps=10)
@@ -114,16 +119,7 @@ def test_the_deploy_loops_online_module_matches_the_torch_one(exported, monkeypa
     from pipeline.world.online_selection import OnlineSelectionConfig
 
     agent, out = exported
-    make_env = episodes.make_env
-
-    def noiseless(*args, **kwargs):
-        env = make_env(*args, **kwargs)
-        for t in env.transform:
-            if isinstance(t, ObservationNoise):
-                t.std.zero_()
-        return env
-
-    monkeypatch.setattr(episodes, "make_env", noiseless)
+    _noiseless_episodes(monkeypatch)
     robot, fault = make_robot("a1"), parse_stuck(["FL_knee=2.1"])
     config = EnvConfig(episode_seconds=1.2, onset_seconds=0.4)
     # an untrained recognizer reads every leg near 0.25-0.29: a low bar makes it decide
