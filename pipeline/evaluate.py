@@ -2,6 +2,7 @@
 
     python -m pipeline.evaluate --checkpoint runs/<run>/checkpoints/last.pt [--seeds 0 1 2] [--out DIR]
     python -m pipeline.evaluate --checkpoint ... --diagnose [--per-task 25] [--seeds 0]
+    python -m pipeline.evaluate --checkpoint ... --onset 3 [--selection online]
 
 Writes ``results.json`` (one record per task, split, case and method with MELV and
 MERP over seeds, plus the recognizer's accuracy and confusion matrix), Fig. 3-style
@@ -17,11 +18,13 @@ latent dimension, and MELV/MERP with z or the reference leg ablated on the train
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
 
-from pipeline.cli import BAD_INPUT, ArgumentParser, fail
+from pipeline.cli import BAD_INPUT, ArgumentParser, CliError, fail, finite_float
+from pipeline.cli.args import add_selection_args, selection_from_args
 from pipeline.evaluation.evaluate import evaluate, format_table, write_results
 
 
@@ -35,6 +38,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="the selection module's diagnostics instead of the evaluation table")
     parser.add_argument("--per-task", type=int, default=25,
                         help="--diagnose: fresh contexts per training task")
+    parser.add_argument("--onset", type=finite_float("onset"), default=None,
+                        help="every cell's fault strikes this many seconds into the episode (a stuck joint "
+                             "locks where it is then); the full study: python -m pipeline.onset")
+    add_selection_args(parser)
     args = parser.parse_args(argv)
     if args.per_task < 2:
         parser.error(f"per-task {args.per_task} is out of range; valid: at least 2")
@@ -51,12 +58,26 @@ def main(argv: list[str] | None = None) -> int:
             return fail(ValueError(f"{args.checkpoint} is a {policy.family} checkpoint ({policy.method}): "
                                    "it has no selection module to diagnose"))
         return _diagnose(policy.agent, robot, cfg, args, out)
-    env_config = cfg.eval_env_config()
+    env_config = dataclasses.replace(cfg.eval_env_config(), onset_seconds=args.onset)
+    try:
+        if args.onset is not None and not 0.0 <= args.onset < env_config.episode_seconds:
+            raise CliError(f"onset {args.onset} s is out of range; valid: 0 to less than the evaluation's "
+                           f"{env_config.episode_seconds} s episodes")
+        online = selection_from_args(args)
+        if online is not None:
+            policy.online_controller([], online)  # one line for a policy without a selection module
+    except BAD_INPUT as err:
+        return fail(err)
+
+    def controller(legs):
+        return policy.online_controller(legs, online) if online else policy.controller(legs, env_config)
+
     results = evaluate(policy.agent, robot, splits=cfg.splits(), env_config=env_config,
                        seeds=tuple(args.seeds), method=policy.method, residual=policy.residual,
                        residual_bound=policy.residual_bound,
                        adapt_steps=int(cfg.config.get("adapt_steps", 50)),  # recorded in results.json
-                       controller=lambda legs: policy.controller(legs, env_config))
+                       controller=controller)
+    results.update({"onset_seconds": args.onset, "selection": args.selection})
     write_results(results, out, f"{robot.name}: {os.path.basename(out)}")
     print(format_table(results, out))
     return 0

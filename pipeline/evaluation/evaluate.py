@@ -60,7 +60,9 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
             rec["MERP"].append(m["MERP"])
             rec["fell"].append(m["fell"])
             adaptation = m.get("adaptation", {})
-            pred, true = adaptation.get("predicted_leg"), adaptation.get("true_leg")
+            # Algorithm 2's reading, or the online module's last decision (None: it never decided)
+            pred = adaptation.get("predicted_leg", adaptation.get("decided_leg"))
+            true = adaptation.get("true_leg")
             if pred is not None:
                 confusion[LEGS.index(true), LEGS.index(pred)] += 1
                 per_split_hits[job[0]].append(pred == true)

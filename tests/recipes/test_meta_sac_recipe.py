@@ -128,6 +128,25 @@ def test_evaluate_and_rollout_from_the_checkpoint(smoke_run, tmp_path):
     assert json.loads((out / "metrics.json").read_text())["stuck"] == {"HL_knee": 2.1}
 
 
+def test_evaluate_and_rollout_with_onset_and_the_online_module(smoke_run, tmp_path, capsys):
+    from pipeline import evaluate, rollout
+
+    ckpt = str(Path(smoke_run["run_dir"]) / "checkpoints/last.pt")
+    assert evaluate.main(["--checkpoint", ckpt, "--seeds", "0", "--onset", "0.1", "--selection", "online",
+                          "--window", "4", "--every", "2", "--out", str(tmp_path / "eval")]) == 0
+    results = json.loads((tmp_path / "eval" / "results.json").read_text())
+    assert results["onset_seconds"] == 0.1 and results["selection"] == "online"
+    assert evaluate.main(["--checkpoint", ckpt, "--onset", "5", "--out", str(tmp_path / "bad")]) == 2
+    assert "onset 5.0 s is out of range" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+    out = tmp_path / "roll"
+    assert rollout.main(["--policy", ckpt, "--stuck", "FL_knee=2.1", "--seconds", "1.5", "--onset", "0.5",
+                         "--selection", "online", "--window", "10", "--every", "5", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["onset_step"] == 25 and metrics["adaptation"]["selection"] == "online"
+    assert metrics["adaptation"]["readings"][0]["step"] == 10  # the first full window
+    assert "after_onset" in metrics
+
+
 @pytest.mark.slow
 def test_recipe_by_subprocess_prints_a_quiet_console_and_names_the_run_folder(tmp_path):
     proc = subprocess.run([sys.executable, str(RECIPE), "--preset", "smoke", "--runs-dir", str(tmp_path),
