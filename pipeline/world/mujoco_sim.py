@@ -56,9 +56,13 @@ def compile_robot(robot, sim_hz: float, friction: float):
     with open(robot.urdf) as f:
         text = f.read()
     text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)  # meshes MuJoCo need not load
+    text = re.sub(r"<mujoco>.*?</mujoco>", "", text, flags=re.S)  # a URDF's own MuJoCo block (Lite3's)
     text = re.sub(r"(<robot[^>]*>)", r'\1<mujoco><compiler discardvisual="true" fusestatic="false"/>'
                   r"</mujoco>", text, count=1)
-    spec = mujoco.MjSpec.from_string(text)
+    try:
+        spec = mujoco.MjSpec.from_string(text)
+    except ValueError as err:
+        raise BadInput(f"MuJoCo cannot read {robot.urdf}: {str(err).splitlines()[0]}") from None
     root = spec.worldbody.first_body()
     root.add_freejoint()
     for geom in _geoms(spec.worldbody):

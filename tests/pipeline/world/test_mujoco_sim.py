@@ -102,3 +102,17 @@ def test_pybullet_stays_the_default_engine():
     assert SimConfig().engine == "pybullet" and isinstance(make_sim(ROBOT, SHORT), QuadrupedSim)
     with pytest.raises(ValueError, match="valid choices: pybullet, mujoco"):
         make_sim(ROBOT, SimConfig(engine="ode"))
+
+
+def test_lite3_stands_in_both_engines_within_a_centimetre(lite3_urdf):
+    robot = make_robot("lite3", lite3_urdf)
+    heights = {}
+    for engine in ("pybullet", "mujoco"):
+        sim = make_sim(robot, SimConfig(engine=engine))
+        state = sim.reset()
+        for _ in range(25):
+            state = sim.step(np.array(robot.standing_pose))
+        assert state[keys.FOOT_CONTACT].all() and not state["fell"], engine
+        heights[engine] = state[keys.BASE_POS][2]
+        sim.close()
+    assert abs(heights["pybullet"] - heights["mujoco"]) < 0.01
