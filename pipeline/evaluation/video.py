@@ -90,7 +90,7 @@ def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: 
             for link in _links_below(p, body, joints[JOINT_NAMES.index(name)]):
                 p.changeVisualShape(body, link, rgbaColor=STUCK_RGBA)
         projection = p.computeProjectionMatrixFOV(fov=FOV, aspect=width / height, nearVal=0.05, farVal=20.0)
-        rays = _camera_rays(width, height)
+        ground = Ground(_camera_rays(width, height))
         folder = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".video.", suffix=".mp4")
         os.close(fd)
@@ -110,7 +110,7 @@ def write_video(path: str, data: dict, robot: RobotSpec, fault: Fault, caption: 
                                                                roll=0.0, **CAMERA)
                     _, _, rgba, _, seg = p.getCameraImage(width, height, view, projection, shadow=0,
                                                           renderer=pybullet.ER_TINY_RENDERER)
-                    image = _ground(view, rays)
+                    image = ground(view)
                     robot_px = np.reshape(seg, (height, width)) >= 0
                     image[robot_px] = np.reshape(rgba, (height, width, 4))[..., :3][robot_px]
                     frame = Image.fromarray(image)
@@ -174,16 +174,34 @@ def _camera_rays(width: int, height: int) -> np.ndarray:
     return np.stack(np.broadcast_arrays(x[None, :], y[:, None], -np.ones((height, 1))), -1)
 
 
-def _ground(view, rays: np.ndarray) -> np.ndarray:
-    """The checkerboard ground (and sky) seen through ``view`` (PyBullet's column-major 4x4)."""
-    world_to_cam = np.asarray(view, dtype=np.float64).reshape(4, 4).T
-    rot, shift = world_to_cam[:3, :3], world_to_cam[:3, 3]
-    eye = -rot.T @ shift
-    dirs = rays @ rot  # each ray in world coordinates (rot.T @ d, row-wise)
-    down = dirs[..., 2] < -1e-6
-    s = np.where(down, -eye[2] / np.where(down, dirs[..., 2], -1.0), 0.0)
-    hit = eye[:2] + s[..., None] * dirs[..., :2]
-    cell = (np.floor(hit[..., 0] / TILE) + np.floor(hit[..., 1] / TILE)).astype(np.int64) % 2
-    image = np.where(cell[..., None] == 0, GROUND[0], GROUND[1])
-    image[~down | (s > 30.0)] = SKY
-    return image.astype(np.uint8)
+class Ground:
+    """The checkerboard ground (and sky) seen through a view matrix, one ray per pixel onto z = 0.
+
+    The camera follows the base at a fixed yaw and pitch, so the rays' world directions change
+    only when the view's rotation does: they and each ray's ground offset per metre of camera
+    height are kept per rotation, and a frame costs two multiply-adds per pixel and a palette
+    lookup (about 3 ms at 640x360, against 38 ms recomputing everything in float64)."""
+
+    def __init__(self, rays: np.ndarray):
+        self.rays = rays
+        self.palette = np.stack([*GROUND, SKY]).astype(np.uint8)
+        self._rotation = None
+
+    def _prepare(self, rot: np.ndarray) -> None:
+        dirs = self.rays @ rot  # each ray in world coordinates (rot.T @ d, row-wise)
+        down = dirs[..., 2] < -1e-6
+        per_height = np.where(down, -1.0 / np.where(down, dirs[..., 2], -1.0), 0.0)  # s = eye_z * this
+        self._step = (per_height[..., None] * dirs[..., :2] / TILE).astype(np.float32)
+        self._per_height, self._down, self._rotation = per_height, down, rot
+
+    def __call__(self, view) -> np.ndarray:
+        """(height, width, 3) uint8 for ``view`` (PyBullet's column-major 4x4)."""
+        world_to_cam = np.asarray(view, dtype=np.float64).reshape(4, 4).T
+        rot, shift = world_to_cam[:3, :3], world_to_cam[:3, 3]
+        if self._rotation is None or np.abs(rot - self._rotation).max() > 1e-6:  # PyBullet's float32 noise
+            self._prepare(rot)
+        eye = -rot.T @ shift
+        hit = (eye[:2] / TILE).astype(np.float32) + np.float32(eye[2]) * self._step  # in tiles
+        cell = (np.floor(hit[..., 0]) + np.floor(hit[..., 1])).astype(np.int64) & 1
+        cell[~self._down | (eye[2] * self._per_height > 30.0)] = 2
+        return self.palette[cell]

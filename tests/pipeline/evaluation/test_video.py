@@ -48,10 +48,10 @@ def test_a_bad_video_path_is_one_line_and_nothing_is_written(tmp_path, capsys, n
 def test_the_ground_is_a_checkerboard_seen_from_the_camera():
     import pybullet
 
-    from pipeline.evaluation.video import GROUND, SKY, _camera_rays, _ground
+    from pipeline.evaluation.video import GROUND, SKY, Ground, _camera_rays
     view = pybullet.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=[0, 0, 0.3], distance=1.1, yaw=50,
                                                       pitch=-20, roll=0, upAxisIndex=2)
-    image = _ground(view, _camera_rays(64, 36))
+    image = Ground(_camera_rays(64, 36))(view)
     assert (image[0] == SKY).all()  # the top row looks above the horizon
     bottom = image[-1]
     assert any((px == GROUND[0]).all() for px in bottom) and any((px == GROUND[1]).all() for px in bottom)
