@@ -95,6 +95,11 @@ def add_online_args(parser: argparse.ArgumentParser) -> None:
                         help="online: the recognizer probability that counts as reading a leg")
     parser.add_argument("--hold", type=int, default=defaults.hold,
                         help="online: readings in a row of one leg before the decision changes")
+    parser.add_argument("--still-std", type=finite_float("still-std"), default=defaults.still_std,
+                        help="online: a reading counts only while some joint's angle varies less than "
+                             "this (rad, std over --still-window steps): a stuck joint shows; 0: no gate")
+    parser.add_argument("--still-window", type=int, default=defaults.still_window,
+                        help="online: steps the still-joint gate looks at")
 
 
 def selection_from_args(args):
@@ -108,7 +113,7 @@ def online_from_args(args):
 
     try:
         return OnlineSelectionConfig(window=args.window, every=args.every, confidence=args.confidence,
-                                     hold=args.hold)
+                                     hold=args.hold, still_std=args.still_std, still_window=args.still_window)
     except ValueError as err:
         raise CliError(str(err)) from None
 

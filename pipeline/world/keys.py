@@ -18,6 +18,16 @@ STATE_LAYOUT = (
 )
 STATE_DIM = sum(n for _, n in STATE_LAYOUT)
 
+
+def state_slice(name: str) -> slice:
+    """Where the part ``name`` lies in the flat state (and at the start of a context transition)."""
+    start = 0
+    for part, n in STATE_LAYOUT:
+        if part == name:
+            return slice(start, start + n)
+        start += n
+    raise KeyError(f"{name!r} is not a state part; valid: {', '.join(p for p, _ in STATE_LAYOUT)}")
+
 OBSERVATION = "observation"
 """The clean 37-dim state (the critic's input)."""
 OBSERVATION_ACTOR = "observation_actor"
