@@ -180,7 +180,8 @@ class Ground:
     The camera follows the base at a fixed yaw and pitch, so the rays' world directions change
     only when the view's rotation does: they and each ray's ground offset per metre of camera
     height are kept per rotation, and a frame costs two multiply-adds per pixel and a palette
-    lookup (about 3 ms at 640x360, against 38 ms recomputing everything in float64)."""
+    lookup (9 ms at 640x360 against 26 ms recomputing everything in float64, both measured
+    beside another job)."""
 
     def __init__(self, rays: np.ndarray):
         self.rays = rays
