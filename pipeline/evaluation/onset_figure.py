@@ -41,9 +41,14 @@ def plot_onset_timeline(rollouts: dict, path: str, title: str) -> None:
                 readings = m["adaptation"]["readings"]
                 dt = t[1] - t[0]
                 steps = np.array([r["step"] for r in readings]) * dt
-                dots = ax_leg.scatter(steps, [LEGS.index(r["leg"]) for r in readings],
-                                      c=[r["probability"] for r in readings], cmap="plasma", vmin=0.25,
-                                      vmax=1.0, s=16, label="reading")
+                rows = np.array([LEGS.index(r["leg"]) for r in readings])
+                gate = np.array([r.get("gate", True) for r in readings], dtype=bool)
+                # the still-joint gate's closed readings count for nothing: drawn apart, hollow
+                ax_leg.scatter(steps[~gate], rows[~gate], facecolors="none", edgecolors="0.6", s=16,
+                               label="reading, gate closed (no joint still)")
+                probability = np.array([r["probability"] for r in readings])
+                dots = ax_leg.scatter(steps[gate], rows[gate], c=probability[gate], cmap="plasma", vmin=0.25,
+                                      vmax=1.0, s=16, label="reading that counts")
                 fig.colorbar(dots, ax=ax_leg, label="recognizer probability")
                 decided = [LEGS.index(r["decided"]) if r["decided"] else np.nan for r in readings]
                 ax_leg.step(steps, decided, where="post", color="black", lw=1.5, label="decision (held)")
