@@ -107,10 +107,8 @@ class OnlineSelection:
         return True
 
     def still_joint(self) -> int | None:
-        """The index of the stillest joint if the gate is open (it shows a stuck joint), else None;
-        always 0 without a gate."""
-        if self.config.still_std <= 0.0:
-            return 0
+        """The index of the stillest joint if its angle's spread over the last ``still_window``
+        transitions is below ``still_std`` (the context shows a stuck joint), else None."""
         if not self._window:
             return None
         recent = np.stack(list(self._window)[-self.config.still_window:])[:, _JOINT_POS]
@@ -126,7 +124,7 @@ class OnlineSelection:
         """One reading at control step ``step``; returns the reference leg from now on."""
         probs = np.asarray(probs, dtype=np.float64).reshape(-1)
         leg = LEGS[int(np.argmax(probs))]
-        gate = self.still_joint() is not None
+        gate = self.config.still_std <= 0.0 or self.still_joint() is not None  # still_std 0: no gate
         confident = gate and float(probs.max()) >= self.config.confidence
         if confident and leg == self._streak_leg:
             self._streak += 1

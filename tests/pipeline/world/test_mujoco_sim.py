@@ -34,17 +34,23 @@ def test_the_model_has_the_urdfs_joints_limits_and_masses():
     sim.close()
 
 
+def _stood(robot, engine: str) -> dict:
+    """The state after half a second (25 control steps) holding the standing pose."""
+    sim = make_sim(robot, SimConfig(engine=engine))
+    state = sim.reset()
+    for _ in range(25):
+        state = sim.step(np.array(robot.standing_pose))
+    sim.close()
+    return state
+
+
 def test_standing_height_and_posture_agree_within_a_centimetre():
     heights = {}
     for engine in ("pybullet", "mujoco"):
-        sim = make_sim(ROBOT, SimConfig(engine=engine))
-        state = sim.reset()
-        for _ in range(25):
-            state = sim.step(np.array(ROBOT.standing_pose))
+        state = _stood(ROBOT, engine)
         heights[engine] = state[keys.BASE_POS][2]
         assert np.abs(state[keys.BASE_RPY][:2]).max() < 0.02 and state[keys.FOOT_CONTACT].all(), engine
         assert np.abs(state[keys.JOINT_POS] - ROBOT.standing_pose).max() < 0.1, engine
-        sim.close()
     assert abs(heights["pybullet"] - heights["mujoco"]) < 0.01
 
 
@@ -108,11 +114,7 @@ def test_lite3_stands_in_both_engines_within_a_centimetre(lite3_urdf):
     robot = make_robot("lite3", lite3_urdf)
     heights = {}
     for engine in ("pybullet", "mujoco"):
-        sim = make_sim(robot, SimConfig(engine=engine))
-        state = sim.reset()
-        for _ in range(25):
-            state = sim.step(np.array(robot.standing_pose))
+        state = _stood(robot, engine)
         assert state[keys.FOOT_CONTACT].all() and not state["fell"], engine
         heights[engine] = state[keys.BASE_POS][2]
-        sim.close()
     assert abs(heights["pybullet"] - heights["mujoco"]) < 0.01
