@@ -42,7 +42,7 @@ def plot_onset_timeline(rollouts: dict, path: str, title: str) -> None:
                 dt = t[1] - t[0]
                 steps = np.array([r["step"] for r in readings]) * dt
                 rows = np.array([LEGS.index(r["leg"]) for r in readings])
-                gate = np.array([r.get("gate", True) for r in readings], dtype=bool)
+                gate = np.array([r["gate"] for r in readings], dtype=bool)
                 # the still-joint gate's closed readings count for nothing: drawn apart, hollow
                 ax_leg.scatter(steps[~gate], rows[~gate], facecolors="none", edgecolors="0.6", s=16,
                                label="reading, gate closed (no joint still)")
