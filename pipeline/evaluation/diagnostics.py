@@ -124,34 +124,46 @@ def kl_per_dim(z: np.ndarray, var: np.ndarray) -> list[float]:
     return [float(v) for v in (0.5 * (var + z ** 2 - 1.0 - np.log(var))).mean(0)]
 
 
-def other_task_donors(true_legs: list[str]) -> list[int]:
+def other_task_donors(true_legs: list[str], tasks: list[str] | None = None) -> list[int]:
     """For each robot, the robot whose posterior z it gets in the ``other_task`` ablation: the next
-    one (cyclically) with another injured leg; itself when every robot shares one leg."""
+    one (cyclically) with another injured leg; when every robot shares one leg (the diagonal
+    experiment's FL-joint tasks), the next one with another stuck task of that leg (``tasks``);
+    itself only when no robot has another task."""
     n = len(true_legs)
-    return [next((j % n for j in range(i + 1, i + n) if true_legs[j % n] != true_legs[i]), i)
-            for i in range(n)]
+
+    def next_with(labels: list[str], i: int) -> int | None:
+        return next((j % n for j in range(i + 1, i + n) if labels[j % n] != labels[i]), None)
+
+    donors = []
+    for i in range(n):
+        donor = next_with(true_legs, i)
+        if donor is None and tasks is not None:
+            donor = next_with(tasks, i)
+        donors.append(i if donor is None else donor)
+    return donors
 
 
 class AblatedAdaptive(Adaptive):
     """Algorithm 2 with z or the reference leg replaced after adaptation, and nothing else changed.
 
     ``z_mode``: ``inferred`` (Algorithm 2), ``zero``, or ``other_task`` (robot i acts with the
-    posterior z of ``other_task_donors(true_legs)[i]``). ``leg_mode``: ``recognizer`` (Algorithm
+    posterior z of ``other_task_donors(true_legs, tasks)[i]``). ``leg_mode``: ``recognizer`` (Algorithm
     2), ``oracle`` (the leg that avoids the true injured leg) or ``never`` (the reference stays FL).
     """
 
-    def __init__(self, agent, *, z_mode: str = "inferred", leg_mode: str = "recognizer", **kwargs):
+    def __init__(self, agent, *, z_mode: str = "inferred", leg_mode: str = "recognizer",
+                 tasks: list[str] | None = None, **kwargs):
         if z_mode not in Z_MODES or leg_mode not in LEG_MODES:
             raise ValueError(f"z_mode one of {Z_MODES}, leg_mode one of {LEG_MODES}")
         super().__init__(agent, switch_reference=leg_mode == "recognizer", **kwargs)
-        self.z_mode, self.leg_mode = z_mode, leg_mode
+        self.z_mode, self.leg_mode, self.tasks = z_mode, leg_mode, tasks
 
     def _adapted(self, loc: torch.Tensor) -> None:
         super()._adapted(loc)
         if self.z_mode == "zero":
             self.z = torch.zeros_like(loc)
         elif self.z_mode == "other_task":
-            self.z = loc[other_task_donors(list(self.true_legs))]
+            self.z = loc[other_task_donors(list(self.true_legs), self.tasks)]
         if self.leg_mode == "oracle" and self.rag is not None:
             for i, leg in enumerate(self.true_legs):
                 self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
@@ -169,7 +181,8 @@ def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), pr
         melv, merp = [], []
         for seed in seeds:
             controller = AblatedAdaptive(agent, z_mode=z_mode, leg_mode=leg_mode,
-                                         adapt_steps=spec.adapt_steps, true_legs=true_legs)
+                                         adapt_steps=spec.adapt_steps, true_legs=true_legs,
+                                         tasks=[task for task, _ in jobs])
             for _, m in run_episodes(robot, faults, spec.eval_env_config(), seed=seed, controller=controller,
                                      residual=method["residual"], residual_bound=method["residual_bound"]):
                 melv.append(m["MELV"])

@@ -68,6 +68,40 @@ def test_other_task_donors_always_give_another_injured_leg():
     assert other_task_donors(["FL", "FL"]) == [0, 1]  # nobody to swap with: z kept
 
 
+def test_other_task_donors_on_one_leg_give_another_joint_of_it():
+    # The diagonal experiment's FL-joint tasks at Fig. 3's two cases: every robot has FL injured.
+    tasks = ["FL_ab", "FL_ab", "FL_hip", "FL_hip", "FL_knee", "FL_knee"]
+    donors = other_task_donors(["FL"] * 6, tasks)
+    assert all(tasks[d] != tasks[i] for i, d in enumerate(donors))
+    assert other_task_donors(["FL", "FR"], ["FL_ab", "FR_ab"]) == [1, 0]  # another leg comes first
+    assert other_task_donors(["FL", "FL"], ["FL_ab", "FL_ab"]) == [0, 1]
+
+
+def test_z_ablations_give_every_robot_its_task_for_the_donors(monkeypatch):
+    seen = []
+
+    def fake_episodes(robot, faults, env_config, *, controller, **kwargs):
+        seen.append((controller.z_mode, controller.true_legs, controller.tasks))
+        return [({}, {"MELV": 0.5, "MERP": 0.9}) for _ in faults]
+
+    class Spec:
+        adapt_steps = 1
+
+        def method_kwargs(self):
+            return {"residual": "joint", "residual_bound": 0.15}
+
+        def eval_env_config(self):
+            return None
+
+    monkeypatch.setattr(diagnostics, "run_episodes", fake_episodes)
+    small = dict(encoder_hidden=(8,), recognizer_hidden=(8,), actor_hidden=(8,), critic_hidden=(8,))
+    agent = Agent(AgentConfig(**small))
+    rows = diagnostics.z_ablations(agent, Spec(), None, ["FL_ab", "FL_knee"], cases=("one", "two"))
+    assert rows["z=other_task,leg=recognizer"] == {"MELV": 0.5, "MERP": 0.9, "episodes": 4}
+    other = [entry for entry in seen if entry[0] == "other_task"]
+    assert other == [("other_task", ["FL"] * 4, ["FL_ab", "FL_ab", "FL_knee", "FL_knee"])]
+
+
 class _FakeRAG:
     def __init__(self, n):
         self.reference_legs = ["FL"] * n
@@ -98,6 +132,11 @@ def test_the_other_task_ablation_swaps_z_between_robots_and_nothing_else():
     assert torch.equal(zero.z, torch.zeros_like(loc)) and zero.rag.reference_legs == plain.rag.reference_legs
     never = _adapted(AblatedAdaptive(agent, leg_mode="never", adapt_steps=1), agent, loc, legs)
     assert never.rag.reference_legs == ["FL"] * 4 and torch.equal(never.z, loc)
+    one_leg = ["FL_ab", "FL_ab", "FL_hip", "FL_knee"]
+    same_leg = _adapted(AblatedAdaptive(agent, z_mode="other_task", tasks=one_leg, adapt_steps=1),
+                        agent, loc, ["FL"] * 4)
+    assert torch.equal(same_leg.z, loc[other_task_donors(["FL"] * 4, one_leg)])
+    assert not torch.equal(same_leg.z, loc)  # with one leg, z still comes from another joint's robot
     oracle = _adapted(AblatedAdaptive(agent, leg_mode="oracle", adapt_steps=1), agent, loc, legs)
     assert oracle.rag.reference_legs == [reference_leg_avoiding([leg]) for leg in legs]
 
