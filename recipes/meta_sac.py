@@ -111,7 +111,8 @@ class Config(TrainConfig):
     steps_per_phase: int = ranged(50, POSITIVE)
     """Per robot and round: steps with z from the prior, then as many with the posterior z."""
     updates_per_round: int = ranged(40, POSITIVE)
-    """Gradient steps after each collection round (each over all training tasks)."""
+    """Gradient steps after each collection round (each over all training tasks); the quick
+    preset's diagonal experiment makes 80 (``EXPERIMENT_PRESETS``)."""
     warmup_frames: int = ranged(4_000, NON_NEGATIVE)
     """Frames collected before the first gradient step."""
     actor_warmup_updates: int = ranged(2_000, NON_NEGATIVE)
@@ -255,13 +256,23 @@ PRESETS = {
 }
 
 
+EXPERIMENT_PRESETS = {
+    # 12 tasks make a round of 1,200 frames, so 160k frames give the diagonal model a third of
+    # the forward model's gradient steps; twice the steps per round raised its train MELV from
+    # 0.449 to 0.656 (seed 0) and 0.459 to 0.688 (seed 1), the recognizer staying at 100 %
+    # (results/encoder/README.md, decision log items 17-18).
+    "diagonal": {"quick": dict(updates_per_round=80)},
+}
+"""Per experiment and preset, defaults that differ from the preset's (flags still override)."""
+
+
 NORMALIZATION_SAMPLES = 2_000
 """Transitions per task that fix the encoder's input statistics (normalized_delta), at the first
 gradient step: the warm-up data."""
 
 
 def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
-    return parse_config(config_class, PRESETS, argv)
+    return parse_config(config_class, PRESETS, argv, experiment_presets=EXPERIMENT_PRESETS)
 
 
 def main(cfg: Config) -> dict:
@@ -418,7 +429,8 @@ def main(cfg: Config) -> dict:
 def cli(config_class: type = Config) -> None:
     """``python recipes/<name>.py ...``: bad input gets one line and exit 2."""
     # The variants reuse this cli: each --help shows the docstring of the file its Config is in.
-    run_recipe(main, config_class, PRESETS, sys.modules[config_class.__module__].__doc__ or __doc__)
+    run_recipe(main, config_class, PRESETS, sys.modules[config_class.__module__].__doc__ or __doc__,
+               experiment_presets=EXPERIMENT_PRESETS)
 
 
 if __name__ == "__main__":

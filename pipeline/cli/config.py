@@ -18,6 +18,7 @@ from typing import Union, get_args, get_origin, get_type_hints
 from pipeline.cli.args import BAD_INPUT, ArgumentParser, fail, finite_float
 
 PRESET = "preset"
+EXPERIMENT = "experiment"
 
 
 def field_docs(config_class: type) -> dict[str, str]:
@@ -66,16 +67,20 @@ def _add_field(parser: argparse.ArgumentParser, name: str, hint, default, help_t
 
 
 def parse_config(config_class: type, presets: dict[str, dict], argv: list[str] | None = None,
-                 prog: str | None = None, description: str | None = None):
-    """The config ``argv`` asks for: ``--preset NAME`` picks the defaults (first stage), every
+                 prog: str | None = None, description: str | None = None, *,
+                 experiment_presets: dict[str, dict[str, dict]] | None = None):
+    """The config ``argv`` asks for: ``--preset NAME`` picks the defaults (first stage), then
+    ``experiment_presets[EXPERIMENT][NAME]`` (if any) adjusts them for ``--experiment``, and every
     other flag overrides them. Bad flags get one line and exit 2 (``ArgumentParser.error``)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    default_preset = next(f.default for f in dataclasses.fields(config_class) if f.name == PRESET)
+    field_defaults = {f.name: f.default for f in dataclasses.fields(config_class)}
     first = ArgumentParser(prog=prog, add_help=False)
-    first.add_argument("--preset", choices=list(presets), default=default_preset)
+    first.add_argument("--preset", choices=list(presets), default=field_defaults[PRESET])
+    first.add_argument("--experiment", default=field_defaults.get(EXPERIMENT))
     known, _ = first.parse_known_args(argv)
-    defaults = {**{f.name: f.default for f in dataclasses.fields(config_class)}, **presets[known.preset],
-                PRESET: known.preset}
+    adjusted = (experiment_presets or {}).get(known.experiment, {}).get(known.preset, {})
+    defaults = {**field_defaults, **presets[known.preset], **adjusted, PRESET: known.preset}
+    default_preset = field_defaults[PRESET]
     parser = ArgumentParser(prog=prog, description=description)
     hints, docs = get_type_hints(config_class), field_docs(config_class)
     for f in dataclasses.fields(config_class):
@@ -89,10 +94,12 @@ def parse_config(config_class: type, presets: dict[str, dict], argv: list[str] |
     return config_class(**values)
 
 
-def run_recipe(main: Callable, config_class: type, presets: dict[str, dict], doc: str | None = None) -> None:
+def run_recipe(main: Callable, config_class: type, presets: dict[str, dict], doc: str | None = None, *,
+               experiment_presets: dict[str, dict[str, dict]] | None = None) -> None:
     """``python recipes/<name>.py ...``: parse, run ``main(cfg)``; bad input gets one line and exit 2."""
     description = (doc or "").split("\n\n")[0] or None
-    cfg = parse_config(config_class, presets, None, description=description)
+    cfg = parse_config(config_class, presets, None, description=description,
+                       experiment_presets=experiment_presets)
     try:
         main(cfg)
     except BAD_INPUT as err:
