@@ -1,11 +1,13 @@
 #!/bin/bash
-# Compare the finished runs of runs/comparison (those with results.json) into this folder, and
-# keep each run's small files (checkpoints stay out of git: 166 MB each).
+# gather.sh [RUNS_DIR] [OUT]: compare the finished runs of RUNS_DIR (default runs/comparison; those
+# with results.json) into OUT (default this folder), and keep each run's small files in OUT/runs
+# (checkpoints stay out of git: 166 MB each). Run from anywhere; paths are from the repo root.
 set -e
 cd "$(dirname "$0")/../.."
-OUT=results/comparison-quick
-RUNS=$(for d in runs/comparison/*/; do [ -f "$d/results.json" ] && echo "${d%/}"; done)
-.venv/bin/python -m pipeline.compare --runs $RUNS --out $OUT
+RUNS_DIR=${1:-runs/comparison}
+OUT=${2:-results/comparison-quick}
+RUNS=$(for d in "$RUNS_DIR"/*/; do [ -f "$d/results.json" ] && echo "${d%/}"; done)
+.venv/bin/python -m pipeline.compare --runs $RUNS --out "$OUT"
 for d in $RUNS; do
   dest=$OUT/runs/$(basename "$d")
   mkdir -p "$dest"

@@ -127,6 +127,8 @@ def test_fig10_from_an_untrained_checkpoint_reads_every_context(tmp_path, monkey
 @pytest.mark.parametrize("args, expected", [
     (["fig5", "--preset", "smoke", "--out", "x"], "fig5 needs the finished run(s)"),
     (["fig11", "--preset", "smoke", "--out", "x"], "fig11 needs the finished run(s)"),
+    (["fig10", "--preset", "smoke", "--seed", "1", "--out", "x"], "meta_sac__smoke__seed1__diagonal"),
+    (["fig8", "--preset", "smoke", "--seed", "-1", "--out", "x"], "--seed -1 is negative"),
 ])
 def test_a_missing_run_is_one_line_and_exit_2(tmp_path, args, expected, capsys):
     code = figures.main([*args, "--runs-dir", str(tmp_path / "none")])
