@@ -48,30 +48,40 @@ LEG_MODES = ("recognizer", "oracle", "never")
 
 
 def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAGNOSTIC_SEED,
-                      progress=None) -> dict:
+                      progress=None, skip_fallen: bool = False) -> dict:
     """z (posterior mean and variance), task, true and predicted injured leg, and the context
     itself ([contexts, adapt_steps, transition]) of ``per_task`` fresh Algorithm-2 contexts per
-    task; one batched episode of ``adapt_steps`` steps per task."""
+    task; one batched episode of ``adapt_steps`` steps per task.
+
+    A task whose robots all fall before the context is full raises ``RunFailure``, or, with
+    ``skip_fallen``, is left out and named in ``fell`` (a policy that cannot stand, such as
+    NoRef+MetaRL early in training, is a result to report, not a crash); with every task left
+    out there is nothing but ``fell``. The tasks kept draw the same numbers either way."""
     base = spec.eval_env_config()
     config = dataclasses.replace(base, episode_seconds=spec.adapt_steps * base.sim.control_dt)
     rng = np.random.default_rng(seed)
-    locs, variances, names, predicted, raw = [], [], [], [], []
+    locs, variances, names, predicted, raw, fell = [], [], [], [], [], []
     for t, task in enumerate(tasks):
         faults = [task_fault(task, NUM_LEVELS - 1, rng, spec.fault_kind) for _ in range(per_task)]
         _, controller = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed + t,
                                             true_legs=[task_leg(task)] * per_task, use_context=True)
-        if controller.predicted is None:
-            raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
         if progress is not None:
             progress.update(1)
+        if controller.predicted is None:
+            if not skip_fallen:
+                raise RunFailure(f"every robot with {task} fell before {spec.adapt_steps} context steps")
+            fell.append(task)
+            continue
         locs.append(controller.z.numpy())
         variances.append(controller.z_var.numpy())
         raw.append(torch.stack(controller.context[: spec.adapt_steps], -2).numpy())
         names += [task] * per_task
         predicted += controller.predicted
-    return {"z": np.concatenate(locs), "var": np.concatenate(variances), "task": np.array(names),
-            "true_leg": np.array([task_leg(t) for t in names]), "predicted_leg": np.array(predicted),
-            "context": np.concatenate(raw)}
+    if not locs:
+        return {"fell": fell}
+    return {"fell": fell, "z": np.concatenate(locs), "var": np.concatenate(variances),
+            "task": np.array(names), "true_leg": np.array([task_leg(t) for t in names]),
+            "predicted_leg": np.array(predicted), "context": np.concatenate(raw)}
 
 
 def collect_adaptation_contexts(store, agent, spec, robot, tasks, per_task: int, seed: int) -> bool:
@@ -226,12 +236,13 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
     sets = len(tasks) + (modes * len(ablation_seeds) * (1 + bool(fl_tasks)) if ablations else 0)
     bar = tqdm(total=sets, desc="diagnose (episode sets)", unit="set", dynamic_ncols=True,
                disable=not show_progress)
-    contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar)
-    out = {"tasks": tasks, "per_task": per_task,
-           "recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
-           "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
-           "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
-           "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])}
+    contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar, skip_fallen=True)
+    out = {"tasks": tasks, "per_task": per_task, "fell_before_context": contexts["fell"]}
+    if "z" in contexts:  # some task's robots stood long enough to fill a context
+        out.update({"recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
+                    "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
+                    "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
+                    "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])})
     if ablations:
         out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds,
                                                  progress=bar)}
@@ -245,13 +256,15 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
 
 def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:
     """The fixed ``diag/*`` metric names a run logs (wandb, metrics.csv)."""
-    out = {"diag/recognizer_accuracy": diagnostics["recognizer"]["accuracy"]}
-    out.update({f"diag/recognizer/{leg}": v for leg, v in diagnostics["recognizer"]["per_leg"].items()})
-    for key in ("probe_task", "probe_leg"):
-        for model in ("logistic", "knn"):
-            if diagnostics[key][model] is not None:
-                out[f"diag/{key}/{model}"] = diagnostics[key][model]
-    out.update({f"diag/kl_dim{d}": v for d, v in enumerate(diagnostics["kl_per_dim"])})
+    out = {"diag/tasks_fell_before_context": float(len(diagnostics.get("fell_before_context", [])))}
+    if "recognizer" in diagnostics:
+        out["diag/recognizer_accuracy"] = diagnostics["recognizer"]["accuracy"]
+        out.update({f"diag/recognizer/{leg}": v for leg, v in diagnostics["recognizer"]["per_leg"].items()})
+        for key in ("probe_task", "probe_leg"):
+            for model in ("logistic", "knn"):
+                if diagnostics[key][model] is not None:
+                    out[f"diag/{key}/{model}"] = diagnostics[key][model]
+        out.update({f"diag/kl_dim{d}": v for d, v in enumerate(diagnostics["kl_per_dim"])})
     for split, rows in diagnostics.get("ablations", {}).items():
         out.update({f"diag/ablation/{split}/{mode}/MELV": v["MELV"] for mode, v in rows.items()})
     for split, switch in diagnostics.get("switch", {}).items():
@@ -262,18 +275,14 @@ def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:
 
 def format_diagnostics(diagnostics: dict) -> str:
     """A few console lines: the recognizer per leg, the probes, KL per dimension, the ablations."""
-    rec, task, leg = diagnostics["recognizer"], diagnostics["probe_task"], diagnostics["probe_leg"]
-
-    def pct(v):
-        return "-" if v is None else f"{v:.0%}"
-
-    lines = [f"selection module on {rec['contexts']} fresh Algorithm-2 contexts of the training tasks:",
-             f"  recognizer {pct(rec['accuracy'])} ("
-             + ", ".join(f"{k} {pct(v)}" for k, v in rec["per_leg"].items()) + ")",
-             f"  probe of the task from z: logistic {pct(task['logistic'])}, 5-NN {pct(task['knn'])} "
-             f"(chance {pct(task['chance'])}); of the leg: logistic {pct(leg['logistic'])} "
-             f"(chance {pct(leg['chance'])})",
-             "  KL per latent dimension (nats): " + " ".join(f"{v:.2f}" for v in diagnostics["kl_per_dim"])]
+    fell = diagnostics.get("fell_before_context", [])
+    if "recognizer" not in diagnostics:
+        lines = [f"selection module: on every training task ({', '.join(fell)}) every robot fell before "
+                 "its context was full, so there is no z to diagnose"]
+    else:
+        lines = _context_lines(diagnostics)
+        if fell:
+            lines.append(f"  left out, every robot fell before its context was full: {', '.join(fell)}")
     for split, rows in diagnostics.get("ablations", {}).items():
         lines.append(f"  z ablations, {split} (MELV / MERP): "
                      + "; ".join(f"{mode} {v['MELV']:.3f} / {v['MERP']:.3f}" for mode, v in rows.items()))
@@ -283,3 +292,18 @@ def format_diagnostics(diagnostics: dict) -> str:
                      f"{switch['oracle_gain']:+.3f}, recognizer {switch['recognizer_gain']:+.3f} "
                      f"({kept} kept)")
     return "\n".join(lines)
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{v:.0%}"
+
+
+def _context_lines(diagnostics: dict) -> list[str]:
+    rec, task, leg = diagnostics["recognizer"], diagnostics["probe_task"], diagnostics["probe_leg"]
+    return [f"selection module on {rec['contexts']} fresh Algorithm-2 contexts of the training tasks:",
+            f"  recognizer {_pct(rec['accuracy'])} ("
+            + ", ".join(f"{k} {_pct(v)}" for k, v in rec["per_leg"].items()) + ")",
+            f"  probe of the task from z: logistic {_pct(task['logistic'])}, 5-NN {_pct(task['knn'])} "
+            f"(chance {_pct(task['chance'])}); of the leg: logistic {_pct(leg['logistic'])} "
+            f"(chance {_pct(leg['chance'])})",
+            "  KL per latent dimension (nats): " + " ".join(f"{v:.2f}" for v in diagnostics["kl_per_dim"])]

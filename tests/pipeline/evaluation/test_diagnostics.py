@@ -214,3 +214,48 @@ def test_diagnose_leaves_the_callers_random_stream_as_it_was(micro_runs):
     torch.manual_seed(7)
     diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=False)  # its episodes seed torch
     assert torch.equal(torch.rand(3), expected)
+
+
+def _falls_on(task_indices: set, monkeypatch):
+    """Make every robot of the tasks at ``task_indices`` fall before its context is full: that
+    task's controller ends with no prediction, as Algorithm 2's does when every robot fell.
+    ``held_out_contexts`` seeds task t's episode with DIAGNOSTIC_SEED + t."""
+    real = diagnostics.checkpoint_episodes
+
+    def falling(*args, seed, **kwargs):
+        out, controller = real(*args, seed=seed, **kwargs)
+        if seed - diagnostics.DIAGNOSTIC_SEED in task_indices:
+            controller.predicted = None
+        return out, controller
+
+    monkeypatch.setattr(diagnostics, "checkpoint_episodes", falling)
+
+
+def test_diagnose_leaves_out_a_task_whose_robots_all_fell_and_names_it(tmp_path, monkeypatch):
+    from pipeline.world.errors import RunFailure
+    from tests.conftest import untrained_run
+
+    agent, robot, spec = agent_from_checkpoint(str(untrained_run(tmp_path / "r") / "checkpoints/last.pt"))
+    tasks = list(spec.splits()["train"])
+    _falls_on({1}, monkeypatch)
+    with pytest.raises(RunFailure, match=f"every robot with {tasks[1]} fell"):
+        diagnostics.held_out_contexts(agent, spec, robot, tasks, per_task=2)  # the default still refuses
+    out = diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=False)
+    assert out["fell_before_context"] == [tasks[1]]
+    assert out["recognizer"]["contexts"] == 2 * (len(tasks) - 1)
+    metrics = diagnostics.diagnostic_metrics(out)
+    assert metrics["diag/tasks_fell_before_context"] == 1.0 and "diag/recognizer_accuracy" in metrics
+    assert f"left out, every robot fell before its context was full: {tasks[1]}" in \
+        diagnostics.format_diagnostics(out)
+
+
+def test_diagnose_of_a_policy_that_always_falls_reports_it_without_numbers(tmp_path, monkeypatch):
+    from tests.conftest import untrained_run
+
+    agent, robot, spec = agent_from_checkpoint(str(untrained_run(tmp_path / "r") / "checkpoints/last.pt"))
+    tasks = list(spec.splits()["train"])
+    _falls_on(set(range(len(tasks))), monkeypatch)
+    out = diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=False)
+    assert out["fell_before_context"] == tasks and "recognizer" not in out and "kl_per_dim" not in out
+    assert diagnostics.diagnostic_metrics(out) == {"diag/tasks_fell_before_context": float(len(tasks))}
+    assert "so there is no z to diagnose" in diagnostics.format_diagnostics(out)
