@@ -59,6 +59,15 @@ def _all_above(stats: dict, pairs: list[tuple[str, str]]) -> Judged:
     return Judged("; ".join(_p_text(p) for p in found), verdict)
 
 
+def _too_few_runs(stats: dict, methods, judged: Judged) -> Judged:
+    """``judged``, or inconclusive where one of ``methods`` has fewer than ``reliable.MIN_RUNS``
+    runs (its IQM interval is then one seed's value, not an interval over seeds)."""
+    thin = [m for m in methods if stats["aggregates"][m]["runs"] < reliable.MIN_RUNS]
+    if not thin:
+        return judged
+    return Judged(f"{judged.figure} ({', '.join(thin)}: fewer than {reliable.MIN_RUNS} runs)", INCONCLUSIVE)
+
+
 def _iqm(stats: dict, method: str) -> list[float]:
     return stats["aggregates"][method]["IQM"]
 
@@ -76,7 +85,8 @@ def _noref_fails(stats: dict, scores: dict) -> Judged:
     """NoRef fails: its IQM interval lies below Ref-Only's (worse than the RAG with no learning)."""
     noref, baseline = _iqm(stats, "NoRef+MetaRL"), _iqm(stats, "Ref-Only")
     verdict = HOLDS if noref[2] < baseline[1] else FAILS if noref[1] > baseline[2] else INCONCLUSIVE
-    return Judged(f"{_iqm_text(stats, 'NoRef+MetaRL')}; {_iqm_text(stats, 'Ref-Only')}", verdict)
+    figure = f"{_iqm_text(stats, 'NoRef+MetaRL')}; {_iqm_text(stats, 'Ref-Only')}"
+    return _too_few_runs(stats, ("NoRef+MetaRL", "Ref-Only"), Judged(figure, verdict))
 
 
 def _foothold_worst(stats: dict, scores: dict) -> Judged:
@@ -92,8 +102,9 @@ def _foothold_worst(stats: dict, scores: dict) -> Judged:
     verdict = (HOLDS if all(foot[2] < low for low in lows.values())
                else FAILS if any(foot[1] > high for high in highs.values()) else INCONCLUSIVE)
     weakest = min(rag_based, key=lambda m: _iqm(stats, m)[0])
-    return Judged(f"{_iqm_text(stats, 'Foothold+MetaRL')}; the weakest other RAG-based method: "
-                  f"{_iqm_text(stats, weakest)}", verdict)
+    return _too_few_runs(stats, ["Foothold+MetaRL", *rag_based],
+                         Judged(f"{_iqm_text(stats, 'Foothold+MetaRL')}; the weakest other RAG-based "
+                                f"method: {_iqm_text(stats, weakest)}", verdict))
 
 
 def _redq_half(stats: dict, scores: dict) -> Judged:
@@ -104,7 +115,8 @@ def _redq_half(stats: dict, scores: dict) -> Judged:
     lo_band, hi_band = HALF_BAND
     verdict = (HOLDS if lo_band <= low and high <= hi_band
                else FAILS if high < lo_band or low > hi_band else INCONCLUSIVE)
-    return Judged(f"REDQ / Ref+MetaRL IQM = {ratio:.2f} [{low:.2f}, {high:.2f}]", verdict)
+    return _too_few_runs(stats, ("REDQ", "Ref+MetaRL"),
+                         Judged(f"REDQ / Ref+MetaRL IQM = {ratio:.2f} [{low:.2f}, {high:.2f}]", verdict))
 
 
 def _model_based_poor(stats: dict, scores: dict) -> Judged:
@@ -121,8 +133,8 @@ def _redq_wider(stats: dict, scores: dict) -> Judged:
     from scipy import stats as st
 
     redq, meta = scores["REDQ"].mean(1), scores["Ref+MetaRL"].mean(1)
-    if min(len(redq), len(meta)) < 2:
-        return Judged("fewer than 2 runs", INCONCLUSIVE)
+    if min(len(redq), len(meta)) < reliable.MIN_RUNS:
+        return Judged(f"fewer than {reliable.MIN_RUNS} runs", INCONCLUSIVE)
     variance = redq.var(ddof=1) / max(meta.var(ddof=1), 1e-12)
     dfn, dfd = len(redq) - 1, len(meta) - 1
     low, high = variance / st.f.ppf(0.975, dfn, dfd), variance / st.f.ppf(0.025, dfn, dfd)

@@ -42,6 +42,11 @@ PAPER_PAIRS: tuple[tuple[str, str, str], ...] = (
 )
 """(X, Y, the paper's claim): the pairs whose probability of improvement P(X > Y) is reported."""
 
+MIN_RUNS = 2
+"""Runs a method needs before any ordering of it is called: the bootstrap resamples runs within
+each cell, so one run's interval is a point, and a verdict from it would be a verdict on one
+seed. Below this, every verdict that rests on the method is inconclusive."""
+
 AGGREGATES = ("IQM", "median", "mean")
 TAUS = np.linspace(0.0, 1.0, 41)
 """Performance profiles' score thresholds (MELV and MERP lie in [0, 1])."""
@@ -116,7 +121,8 @@ def interval_estimates(scores: dict[str, np.ndarray], *, reps: int = 2000, seed:
 def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS, *, reps: int = 2000,
                 seed: int = 0) -> list[dict]:
     """P(X > Y) with its 95 % interval for each pair present in ``scores`` (X and Y resampled
-    independently, each stratified by cell)."""
+    independently, each stratified by cell); the verdict is inconclusive where X or Y has fewer
+    than ``MIN_RUNS`` runs."""
     from rliable import metrics
 
     rng = np.random.default_rng(seed)
@@ -128,7 +134,10 @@ def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS, *, reps: int =
         boot = improvement_probability(stratified_resample(scores[x], reps, rng),
                                        stratified_resample(scores[y], reps, rng))
         low, high = (float(v) for v in _interval(boot))
-        out.append({"x": x, "y": y, "claim": claim, "P": [point, low, high], "verdict": settled(low, high)})
+        runs = [int(scores[x].shape[0]), int(scores[y].shape[0])]
+        verdict = settled(low, high) if min(runs) >= MIN_RUNS else "inconclusive"
+        out.append({"x": x, "y": y, "claim": claim, "P": [point, low, high], "runs": runs,
+                    "verdict": verdict})
     return out
 
 

@@ -16,17 +16,21 @@ CASES = {"one": {}, "two": {}}
 
 
 def _result(levels: dict[str, float], runs: int = 5, spread: float = 0.02, seed: int = 0,
-            spreads: dict[str, float] | None = None, cell_noise: float = 0.01) -> dict:
-    """A comparison whose method m scores about ``levels[m]`` in every test cell."""
+            spreads: dict[str, float] | None = None, cell_noise: float = 0.01,
+            runs_of: dict[str, int] | None = None) -> dict:
+    """A comparison whose method m scores about ``levels[m]`` in every test cell; ``runs`` of
+    each (a method of ``runs_of`` its own count), Ref-Only's all equal (it learns nothing)."""
     rng = np.random.default_rng(seed)
     records = []
     for method, level in levels.items():
-        n = 1 if method == "Ref-Only" else runs
+        n = (runs_of or {}).get(method, runs)
         sd = (spreads or {}).get(method, spread)
         run_offsets = rng.normal(0, sd, n)
         for task in TASKS:
             for case in CASES:
                 values = np.clip(level + run_offsets + rng.normal(0, cell_noise, n), 0, 1).tolist()
+                if method == "Ref-Only":
+                    values = values[:1] * n
                 records.append({"method": method, "split": "test", "task": task, "case": case,
                                 "runs": [f"{method}-{i}" for i in range(n)], "MELV_values": values,
                                 "MERP_values": values})
@@ -67,6 +71,19 @@ def test_equal_methods_are_inconclusive():
     # cells as independent, so with a shared offset an equal pair can look ordered.
     verdicts = _verdicts(_result(levels, spread=0.0, cell_noise=0.05))
     assert verdicts["MetaRL above FullSAC above PartSAC (the ablation order)"] == claims.INCONCLUSIVE
+
+
+def test_a_method_of_one_run_makes_every_claim_on_it_inconclusive():
+    """One run's interval is a point: the paper-like levels would hold, but not on one seed."""
+    one_run = {"Ref+PartSAC": 1, "REDQ": 1, "NoRef+MetaRL": 1, "Foothold+MetaRL": 1}
+    judged = {c["claim"]: c for c in claims.judge_claims(_result(PAPER_LIKE, runs_of=one_run), "test")}
+    for text in ("MetaRL above FullSAC above PartSAC (the ablation order)",
+                 "NoRef fails (no reference: the robot does not walk)",
+                 "Foothold is the worst (of the methods that keep the RAG)",
+                 "REDQ reaches about half of MetaRL's MELV", "REDQ is wider over seeds than MetaRL"):
+        assert judged[text]["verdict"] == claims.INCONCLUSIVE, text
+    assert "fewer than 2 runs" in judged["REDQ reaches about half of MetaRL's MELV"]["figure"]
+    assert judged["The model-based methods and DT are relatively poor"]["verdict"] == claims.HOLDS
 
 
 def test_the_spread_claim_reads_the_runs_spread():

@@ -69,6 +69,9 @@ def test_verdicts_follow_the_interval():
     assert unclear["verdict"] == "inconclusive" and unclear["P"][1] <= 0.5 <= unclear["P"][2]
     assert reliable.settled(0.1, 0.4) == "Y above"
     assert reliable.improvement(far, reps=500) == reliable.improvement(far, reps=500)  # seeded
+    (one_seed,) = reliable.improvement({m: s[:1] for m, s in far.items()}, reps=500)
+    assert one_seed["P"][1] > 0.5 and one_seed["runs"] == [1, 1]
+    assert one_seed["verdict"] == "inconclusive"  # its interval is one seed's, not one over seeds
 
 
 def _record(method, split, task, case, runs, values):
