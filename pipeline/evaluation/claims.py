@@ -96,6 +96,8 @@ def _foothold_worst(stats: dict, scores: dict) -> Judged:
 
     rag_based = [m for m in stats["aggregates"] if m not in ("Foothold+MetaRL", "Ref-Only")
                  and by_label().get(m) is not None and by_label()[m].residual != "standing"]
+    if not rag_based:
+        raise KeyError("no other RAG-based method in the comparison")
     foot = _iqm(stats, "Foothold+MetaRL")
     lows = {m: _iqm(stats, m)[1] for m in rag_based}
     highs = {m: _iqm(stats, m)[2] for m in rag_based}

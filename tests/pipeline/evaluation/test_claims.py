@@ -100,3 +100,10 @@ def test_a_claim_without_its_methods_is_left_out_and_the_table_lists_the_rest():
     assert [c["claim"] for c in judged] == ["NoRef fails (no reference: the robot does not walk)"]
     table = claims.claims_markdown(judged)
     assert "**holds**" in table and table.count("\n") == 3
+
+
+def test_foothold_alone_or_with_only_ref_only_is_left_out():
+    """Foothold's claim compares it with the other RAG-based learned methods; a comparison of
+    one Foothold run (``compare --train --recipes foothold_meta_sac``) has none."""
+    for levels in ({"Foothold+MetaRL": 0.1}, {"Foothold+MetaRL": 0.1, "Ref-Only": 0.25}):
+        assert claims.judge_claims(_result(levels), "test") == []
