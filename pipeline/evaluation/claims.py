@@ -56,7 +56,10 @@ def _all_above(stats: dict, pairs: list[tuple[str, str]]) -> Judged:
     verdicts = [p["verdict"] for p in found]
     verdict = (HOLDS if all(v == "X above" for v in verdicts)
                else FAILS if any(v == "Y above" for v in verdicts) else INCONCLUSIVE)
-    return Judged("; ".join(_p_text(p) for p in found), verdict)
+    # The pair's own verdict is already inconclusive below MIN_RUNS; this names the reason,
+    # which P = 1.00 [1.00, 1.00] from one run would otherwise hide.
+    methods = dict.fromkeys(m for pair in pairs for m in pair)
+    return _too_few_runs(stats, methods, Judged("; ".join(_p_text(p) for p in found), verdict))
 
 
 def _too_few_runs(stats: dict, methods, judged: Judged) -> Judged:

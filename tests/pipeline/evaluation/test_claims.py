@@ -83,6 +83,8 @@ def test_a_method_of_one_run_makes_every_claim_on_it_inconclusive():
                  "REDQ reaches about half of MetaRL's MELV", "REDQ is wider over seeds than MetaRL"):
         assert judged[text]["verdict"] == claims.INCONCLUSIVE, text
     assert "fewer than 2 runs" in judged["REDQ reaches about half of MetaRL's MELV"]["figure"]
+    assert "Ref+PartSAC: fewer than 2 runs" in judged[
+        "MetaRL above FullSAC above PartSAC (the ablation order)"]["figure"]
     assert judged["The model-based methods and DT are relatively poor"]["verdict"] == claims.HOLDS
 
 
