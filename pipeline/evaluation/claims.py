@@ -97,8 +97,9 @@ def _foothold_worst(stats: dict, scores: dict) -> Judged:
     other RAG-based learned method's."""
     from pipeline.evaluation.methods import by_label
 
+    methods = by_label()
     rag_based = [m for m in stats["aggregates"] if m not in ("Foothold+MetaRL", "Ref-Only")
-                 and by_label().get(m) is not None and by_label()[m].residual != "standing"]
+                 and m in methods and methods[m].residual != "standing"]
     if not rag_based:
         raise KeyError("no other RAG-based method in the comparison")
     foot = _iqm(stats, "Foothold+MetaRL")
