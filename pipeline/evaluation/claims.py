@@ -19,6 +19,9 @@ from pipeline.evaluation import reliable
 
 HOLDS, FAILS, INCONCLUSIVE = "holds", "fails", "inconclusive"
 MODEL_BASED_AND_DT = ("DT", "GrBAL", "FADM", "ReBAL")
+RAG_ABLATIONS = ("Ref+MetaRL", "Ref+FullSAC", "Ref+PartSAC")
+"""The paper's ablations (Section IV-B) that keep the RAG's joint-space reference, Foothold's
+comparison set."""
 HALF_BAND = (0.4, 0.6)
 """"About half": the ratio REDQ / MetaRL of IQMs must lie inside this band for the claim to
 hold, and outside it (the whole interval) for the claim to fail."""
@@ -93,24 +96,20 @@ def _noref_fails(stats: dict, scores: dict) -> Judged:
 
 
 def _foothold_worst(stats: dict, scores: dict) -> Judged:
-    """Foothold is the worst of the methods that keep the RAG: its IQM interval below every
-    other RAG-based learned method's."""
-    from pipeline.evaluation.methods import by_label
-
-    methods = by_label()
-    rag_based = [m for m in stats["aggregates"] if m not in ("Foothold+MetaRL", "Ref-Only")
-                 and m in methods and methods[m].residual != "standing"]
-    if not rag_based:
-        raise KeyError("no other RAG-based method in the comparison")
+    """Foothold is the worst of the paper's ablations (Section IV-B) bar Ref-Only, the lower
+    bound, and NoRef, which drops the RAG: its IQM interval below that of each of
+    ``RAG_ABLATIONS`` in the comparison. The baselines of Section IV-C (REDQ, the model-based
+    methods, DT) are not part of the claim, though some of them keep the RAG too."""
+    others = [m for m in RAG_ABLATIONS if m in stats["aggregates"]]
+    if not others:
+        raise KeyError("none of the ablations that keep the RAG is in the comparison")
     foot = _iqm(stats, "Foothold+MetaRL")
-    lows = {m: _iqm(stats, m)[1] for m in rag_based}
-    highs = {m: _iqm(stats, m)[2] for m in rag_based}
-    verdict = (HOLDS if all(foot[2] < low for low in lows.values())
-               else FAILS if any(foot[1] > high for high in highs.values()) else INCONCLUSIVE)
-    weakest = min(rag_based, key=lambda m: _iqm(stats, m)[0])
-    return _too_few_runs(stats, ["Foothold+MetaRL", *rag_based],
-                         Judged(f"{_iqm_text(stats, 'Foothold+MetaRL')}; the weakest other RAG-based "
-                                f"method: {_iqm_text(stats, weakest)}", verdict))
+    verdict = (HOLDS if all(foot[2] < _iqm(stats, m)[1] for m in others)
+               else FAILS if any(foot[1] > _iqm(stats, m)[2] for m in others) else INCONCLUSIVE)
+    weakest = min(others, key=lambda m: _iqm(stats, m)[0])
+    return _too_few_runs(stats, ["Foothold+MetaRL", *others],
+                         Judged(f"{_iqm_text(stats, 'Foothold+MetaRL')}; the weakest other "
+                                f"ablation: {_iqm_text(stats, weakest)}", verdict))
 
 
 def _redq_half(stats: dict, scores: dict) -> Judged:
@@ -154,7 +153,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("MetaRL above FullSAC above PartSAC (the ablation order)",
           ("Ref+MetaRL", "Ref+FullSAC", "Ref+PartSAC"), _ordering),
     Claim("NoRef fails (no reference: the robot does not walk)", ("NoRef+MetaRL", "Ref-Only"), _noref_fails),
-    Claim("Foothold is the worst (of the methods that keep the RAG)", ("Foothold+MetaRL",), _foothold_worst),
+    Claim("Foothold is the worst (of the ablations that keep the RAG)", ("Foothold+MetaRL",),
+          _foothold_worst),
     Claim("REDQ reaches about half of MetaRL's MELV", ("REDQ", "Ref+MetaRL"), _redq_half),
     Claim("The model-based methods and DT are relatively poor", ("Ref+MetaRL",), _model_based_poor),
     Claim("REDQ is wider over seeds than MetaRL", ("REDQ", "Ref+MetaRL"), _redq_wider),

@@ -79,7 +79,7 @@ def test_a_method_of_one_run_makes_every_claim_on_it_inconclusive():
     judged = {c["claim"]: c for c in claims.judge_claims(_result(PAPER_LIKE, runs_of=one_run), "test")}
     for text in ("MetaRL above FullSAC above PartSAC (the ablation order)",
                  "NoRef fails (no reference: the robot does not walk)",
-                 "Foothold is the worst (of the methods that keep the RAG)",
+                 "Foothold is the worst (of the ablations that keep the RAG)",
                  "REDQ reaches about half of MetaRL's MELV", "REDQ is wider over seeds than MetaRL"):
         assert judged[text]["verdict"] == claims.INCONCLUSIVE, text
     assert "fewer than 2 runs" in judged["REDQ reaches about half of MetaRL's MELV"]["figure"]
@@ -105,7 +105,18 @@ def test_a_claim_without_its_methods_is_left_out_and_the_table_lists_the_rest():
 
 
 def test_foothold_alone_or_with_only_ref_only_is_left_out():
-    """Foothold's claim compares it with the other RAG-based learned methods; a comparison of
-    one Foothold run (``compare --train --recipes foothold_meta_sac``) has none."""
-    for levels in ({"Foothold+MetaRL": 0.1}, {"Foothold+MetaRL": 0.1, "Ref-Only": 0.25}):
+    """Foothold's claim compares it with the other ablations that keep the RAG; a comparison
+    of one Foothold run (``compare --train --recipes foothold_meta_sac``) has none."""
+    for levels in ({"Foothold+MetaRL": 0.1}, {"Foothold+MetaRL": 0.1, "Ref-Only": 0.25},
+                   {"Foothold+MetaRL": 0.1, "GrBAL": 0.3}):
         assert claims.judge_claims(_result(levels), "test") == []
+
+
+def test_foothold_is_judged_against_the_ablations_not_the_baselines():
+    """The paper's claim is about its ablations (Section IV-B): a baseline below Foothold
+    (here GrBAL, which keeps the RAG too) neither weakens it nor is named as the weakest."""
+    text = "Foothold is the worst (of the ablations that keep the RAG)"
+    judged = {c["claim"]: c for c in claims.judge_claims(
+        _result({**PAPER_LIKE, "GrBAL": 0.05, "ReBAL": 0.05}), "test")}
+    assert judged[text]["verdict"] == claims.HOLDS
+    assert "the weakest other ablation: Ref+PartSAC" in judged[text]["figure"]
