@@ -42,6 +42,17 @@ PAPER_PAIRS: tuple[tuple[str, str, str], ...] = (
 )
 """(X, Y, the paper's claim): the pairs whose probability of improvement P(X > Y) is reported."""
 
+PROJECT_PAIRS: tuple[tuple[str, str, str], ...] = (
+    ("Ref+MetaREDQ", "Ref+MetaRL", "beyond the paper: REDQ's critics add to meta-SAC"),
+    ("Ref+MetaREDQ", "REDQ", "beyond the paper: the encoder adds to REDQ's critics"),
+    ("REDQ", "REDQ-train", "control: the test tasks' data helps REDQ"),
+    ("REDQ-train", "Ref+MetaRL", "control: ten critics against the encoder, the same tasks"),
+    ("REDQ", "REDQ-NoRef", "control: REDQ needs the RAG"),
+)
+"""The project's own questions about the methods it adds (Ref+MetaREDQ and issue 16's two
+controlled REDQ runs), reported beside the paper's pairs with the same statistics; the claims
+table (``claims.py``) judges only the paper's."""
+
 MIN_RUNS = 2
 """Runs a method needs before any ordering of it is called: the bootstrap resamples runs within
 each cell, so one run's interval is a point, and a verdict from it would be a verdict on one
@@ -118,7 +129,7 @@ def interval_estimates(scores: dict[str, np.ndarray], *, reps: int = 2000, seed:
     return out
 
 
-def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS, *, reps: int = 2000,
+def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS + PROJECT_PAIRS, *, reps: int = 2000,
                 seed: int = 0) -> list[dict]:
     """P(X > Y) with its 95 % interval for each pair present in ``scores`` (X and Y resampled
     independently, each stratified by cell); the verdict is inconclusive where X or Y has fewer
@@ -178,7 +189,7 @@ def reliable_stats(result: dict, *, metric: str = "MELV", reps: int = 2000, seed
 
 
 def reliable_markdown(stats: dict, order: list[str]) -> str:
-    """The IQM table (95 % intervals) per split, then P(X > Y) for the paper's pairs."""
+    """The IQM table (95 % intervals) per split, then P(X > Y) for the paper's and the project's pairs."""
     splits = list(stats["splits"])
     metric = stats["metric"]
     lines = [f"## {metric}: interquartile mean over runs x cells, stratified bootstrap 95 % "
@@ -194,8 +205,9 @@ def reliable_markdown(stats: dict, order: list[str]) -> str:
         lines.append(f"| {method} | {runs} | " + " | ".join(text) + " |")
     lines += ["", f"## Probability of improvement P(X > Y) on {metric}, per cell over runs, "
               "averaged over cells [95 % CI]", "",
-              "| X | Y | the paper's claim | " + " | ".join(f"{s} P [95 % CI]" for s in splits)
-              + " | " + " | ".join(f"{s} verdict" for s in splits) + " |",
+              "| X | Y | the claim (the paper's unless marked) | "
+              + " | ".join(f"{s} P [95 % CI]" for s in splits) + " | "
+              + " | ".join(f"{s} verdict" for s in splits) + " |",
               "|---|---|---|" + "---|" * (2 * len(splits))]
     pairs = {}
     for s in splits:

@@ -90,3 +90,15 @@ def test_score_matrices_are_runs_by_cells_of_one_split():
     scores = reliable.score_matrices(result, "test")
     assert scores["A"].tolist() == [[0.0, 1.0, 2.0, 3.0], [1.0, 2.0, 3.0, 4.0]]  # runs sorted: a0, a1
     assert scores["B"].tolist() == [[0.5] * 4]
+
+
+def test_the_projects_pairs_are_reported_beside_the_papers_and_marked():
+    rng = np.random.default_rng(4)
+    scores = {"Ref+MetaRL": _scores(rng), "REDQ": _scores(rng),
+              "Ref+MetaREDQ": _scores(rng, shift=0.3), "REDQ-train": _scores(rng)}
+    pairs = {(p["x"], p["y"]): p for p in reliable.improvement(scores, reps=200)}
+    assert ("Ref+MetaRL", "REDQ") in pairs  # the paper's
+    assert pairs[("Ref+MetaREDQ", "Ref+MetaRL")]["verdict"] == "X above"
+    assert pairs[("Ref+MetaREDQ", "REDQ")]["claim"].startswith("beyond the paper")
+    assert pairs[("REDQ", "REDQ-train")]["claim"].startswith("control")
+    assert ("REDQ", "REDQ-NoRef") not in pairs  # a pair whose method did not run is left out
