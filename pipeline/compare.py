@@ -25,7 +25,9 @@ each run's last checkpoint. Writes into DIR:
   the probability of improvement for each pair the paper compares, performance profiles;
 * ``claims.md`` and ``comparison.json["claims"]``: each of the paper's claims about these
   methods with our figure and its interval, and holds, fails or inconclusive
-  (``pipeline/evaluation/claims.py``).
+  (``pipeline/evaluation/claims.py``);
+* ``costs.md`` and ``comparison.json["costs"]``: each run's recorded wall time (training
+  loop, evaluation, diagnostics), summed per method and over the comparison.
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     except BAD_INPUT as err:
         return fail(err)
     print(format_summary(result))
-    print(f"wrote {args.out}/comparison.json, summary.md, reliable.md, claims.md, inference.md and "
+    print(f"wrote {args.out}/comparison.json, summary.md, reliable.md, claims.md, costs.md, inference.md and "
           "the figures (fig3_bars.png, fig4_learning.png, fig6_boxes.png, reliable_profiles.png)")
     return 0
 

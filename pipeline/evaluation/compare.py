@@ -1,7 +1,8 @@
 """The comparison over training seeds behind ``python -m pipeline.compare``: reading run folders,
 aggregating per method, task, split and case (median, min, max over seeds), ``summary.md``,
-``inference.md``, drawing every registered figure, and training the recipes (``train_all``,
-which skips finished runs and resumes killed ones from their last checkpoint)."""
+``inference.md``, ``costs.md`` (wall time per run and method), drawing every registered
+figure, and training the recipes (``train_all``, which skips finished runs and resumes killed
+ones from their last checkpoint)."""
 
 from __future__ import annotations
 
@@ -230,6 +231,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     """Aggregate the runs, draw every figure, write the summaries; ``BadInput`` before any
     write when the runs mix settings outside their methods (``allow_mixed`` overrules fields)."""
     from pipeline.evaluation.claims import claims_markdown, judge_claims
+    from pipeline.evaluation.costs import comparison_costs, costs_markdown
     from pipeline.evaluation.fairness import check_one_setting
     from pipeline.evaluation.inference import inference_table
     from pipeline.evaluation.reliable import reliable_markdown, reliable_stats
@@ -243,6 +245,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     result["inference"] = inference_table(runs, calls=inference_calls)
     result["reliable"] = reliable_stats(result)
     result["claims"] = [c for split in splits for c in judge_claims(result, split)]
+    result["costs"] = comparison_costs(runs, method_order(result["summary"]))
     os.makedirs(out, exist_ok=True)
     for draw in FIGURES.values():
         draw(Comparison(runs, result), out)
@@ -254,6 +257,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
         f.write(reliable_markdown(result["reliable"], method_order(result["summary"])))
     with open(os.path.join(out, "claims.md"), "w") as f:
         f.write(claims_markdown(result["claims"]))
+    with open(os.path.join(out, "costs.md"), "w") as f:
+        f.write(costs_markdown(result["costs"]))
     tmp = os.path.join(out, "comparison.json.tmp")
     with open(tmp, "w") as f:
         json.dump(result, f, indent=2)

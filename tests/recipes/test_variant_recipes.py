@@ -212,7 +212,7 @@ def test_compare_builds_json_and_every_plot(micro, tmp_path, monkeypatch):
     files = [importlib.import_module(draw.__module__).FILE for key, draw in FIGURES.items() if key != "extra"]
     assert (tmp_path / "cmp" / "extra.png").read_bytes().startswith(b"drawn for Ref-Only")
     assert set(files) >= {"fig3_bars.png", "fig4_learning.png", "fig6_boxes.png"}
-    for name in ("comparison.json", "summary.md", "inference.md", *files):  # every registered figure
+    for name in ("comparison.json", "summary.md", "inference.md", "costs.md", *files):  # every figure
         assert (tmp_path / "cmp" / name).is_file(), name
     summary = (tmp_path / "cmp" / "summary.md").read_text()
     part = result["summary"]["Ref+PartSAC"]["test"]
