@@ -2,15 +2,18 @@
 per method and for the whole comparison, written by ``pipeline.compare`` to ``costs.md``.
 
 A run's training loop is ``wall_s["train"]`` where the recipe records it (the model-free
-recipes and the DT), else its collection plus its model fitting (the model-based recipes,
-which alternate the two). Evaluation and diagnostics are added where a recipe records them;
-the model-free recipes do not time their final evaluation, so a whole run is longer than its
-loop by a few minutes that this table cannot show.
+recipes and the DT), else the sum of the loop's recorded parts, ``LOOP_PARTS``: collection
+plus model fitting for the model-based recipes, which alternate the two, and collection plus
+updates for model-free runs written before ``train`` was recorded. Evaluation and
+diagnostics are added where a recipe records them; the model-free recipes do not time their
+final evaluation, so a whole run is longer than its loop by a few minutes that this table
+cannot show.
 """
 
 from __future__ import annotations
 
 PARTS = ("loop", "evaluate", "diagnose")
+LOOP_PARTS = ("collect", "update", "fit")
 
 
 def run_costs(wall_s: dict | None) -> dict[str, float | None]:
@@ -18,10 +21,8 @@ def run_costs(wall_s: dict | None) -> dict[str, float | None]:
     wall_s = wall_s or {}
     if "train" in wall_s:
         loop = float(wall_s["train"])
-    elif "collect" in wall_s or "fit" in wall_s:
-        loop = float(wall_s.get("collect", 0.0)) + float(wall_s.get("fit", 0.0))
-    else:
-        loop = None  # no training (Ref-Only)
+    else:  # None where nothing was trained (Ref-Only)
+        loop = _sum(wall_s.get(part) for part in LOOP_PARTS)
     return {"loop": loop, "evaluate": wall_s.get("evaluate"), "diagnose": wall_s.get("diagnose")}
 
 

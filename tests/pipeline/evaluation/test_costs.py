@@ -9,10 +9,11 @@ def _run(name, method, wall_s):
     return {"name": name, "method": method, "results": {"wall_s": wall_s}}
 
 
-def test_a_runs_loop_is_its_train_time_else_collection_plus_fitting():
+def test_a_runs_loop_is_its_train_time_else_the_sum_of_its_recorded_parts():
     assert costs.run_costs({"train": 100.0, "update": 80.0, "collect": 10.0, "fit": 9.0})["loop"] == 100.0
     mb = costs.run_costs({"collect": 300.0, "fit": 60.0, "evaluate": 200.0})
     assert mb == {"loop": 360.0, "evaluate": 200.0, "diagnose": None}
+    assert costs.run_costs({"collect": 20.0, "update": 500.0})["loop"] == 520.0  # before `train`
     assert costs.run_costs({"evaluate": 40.0})["loop"] is None  # Ref-Only trains nothing
     assert costs.run_costs(None) == {"loop": None, "evaluate": None, "diagnose": None}
 
