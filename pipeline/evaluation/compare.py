@@ -245,7 +245,8 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     result["inference"] = inference_table(runs, calls=inference_calls)
     result["reliable"] = reliable_stats(result)
     result["claims"] = [c for split in splits for c in judge_claims(result, split)]
-    result["costs"] = comparison_costs(runs, method_order(result["summary"]))
+    order = method_order(result["summary"])
+    result["costs"] = comparison_costs(runs, order)
     os.makedirs(out, exist_ok=True)
     for draw in FIGURES.values():
         draw(Comparison(runs, result), out)
@@ -254,7 +255,7 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write(summary_markdown(result))
     with open(os.path.join(out, "reliable.md"), "w") as f:
-        f.write(reliable_markdown(result["reliable"], method_order(result["summary"])))
+        f.write(reliable_markdown(result["reliable"], order))
     with open(os.path.join(out, "claims.md"), "w") as f:
         f.write(claims_markdown(result["claims"]))
     with open(os.path.join(out, "costs.md"), "w") as f:
