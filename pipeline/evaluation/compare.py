@@ -16,6 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from pipeline.evaluation.evaluate import BASELINE
+from pipeline.evaluation.fairness import describe_mixed
 from pipeline.evaluation.figures import FIGURES, Comparison
 from pipeline.evaluation.methods import method_order
 from pipeline.evaluation.records import ROOT, project_relative
@@ -140,8 +141,7 @@ def summary_markdown(result: dict) -> str:
                             and r["task"].endswith(joint)] or [np.nan]) for joint in ("_hip", "_knee")]
         lines.append(f"| {method} | {by_type[0]:.3f} | {by_type[1]:.3f} |")
     for name, values in sorted(result.get("mixed_settings", {}).items()):  # --allow-mixed
-        lines += ["", f"**Mixed setting, allowed by --allow-mixed {name}:** "
-                  + ", ".join(f"{run} {value!r}" for run, value in sorted(values.items()))]
+        lines += ["", describe_mixed(name, values)]
     return "\n".join(lines) + "\n"
 
 

@@ -91,3 +91,18 @@ def check_one_setting(runs: list[dict], allow: tuple[str, ...] = ()) -> dict[str
         raise BadInput(f"the runs differ in fields that are not part of their methods: {'; '.join(parts)}; "
                        f"valid: runs made with one setting, or --allow-mixed {' '.join(refused)}")
     return {k: v for k, v in mixed.items() if k in allow}
+
+
+def describe_mixed(name: str, values: dict[str, object]) -> str:
+    """The summary's line for a field allowed to differ: its runs grouped by value, the most
+    common value last and, past three runs, counted rather than listed (a comparison of forty
+    runs with one exception should read as one exception)."""
+    groups: dict[str, list[str]] = {}
+    for run, value in sorted(values.items()):
+        groups.setdefault(repr(value), []).append(run)
+    ordered = sorted(groups.items(), key=lambda kv: (len(kv[1]), kv[0]))
+    parts = [f"{value} in {', '.join(runs)}" for value, runs in ordered[:-1]]
+    value, runs = ordered[-1]
+    parts.append(f"{value} in the other {len(runs)} runs" if len(ordered) > 1 and len(runs) > 3
+                 else f"{value} in {', '.join(runs)}")
+    return f"**Mixed setting, allowed by --allow-mixed {name}:** " + "; ".join(parts)

@@ -48,3 +48,14 @@ def test_two_bills_of_materials_keep_their_own_fields_but_share_the_common_ones(
     assert mixed_fields([meta, short]) == {"eval_seconds": {"meta0": 10.0, "grbal1": 2.0}}
     ref = _run("ref_only", "ref", preset="smoke")
     assert set(mixed_fields([meta, ref])) == {"preset"}  # the budget's preset is shared
+
+
+def test_the_summary_line_of_an_allowed_field_groups_runs_by_value_and_counts_the_common_one():
+    from pipeline.evaluation.fairness import describe_mixed
+
+    values = {f"run{i}": "aaa" for i in range(5)} | {"odd1": "bbb", "odd2": "bbb", "odd3": "ccc"}
+    line = describe_mixed("commit", values)
+    assert line == ("**Mixed setting, allowed by --allow-mixed commit:** 'ccc' in odd3; "
+                    "'bbb' in odd1, odd2; 'aaa' in the other 5 runs")
+    assert describe_mixed("adam", {"a": "default", "b": "fused"}) == (
+        "**Mixed setting, allowed by --allow-mixed adam:** 'default' in a; 'fused' in b")
