@@ -12,8 +12,7 @@ for d in "$RUNS_DIR"/*/; do
   [ -f "$d/results.json" ] || continue
   dest=$OUT/runs/$(basename "$d")
   mkdir -p "$dest"
-  for f in config.json results.json metrics.csv "$d"/*.png; do
-    f=$(basename "$f")
+  for f in config.json results.json metrics.csv fig3_bars.png learning_curves.png recognizer_confusion.png; do
     [ -f "$d/$f" ] && cp "$d/$f" "$dest/"
   done
 done
