@@ -26,6 +26,8 @@ agree with rliable's own bootstrap.
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 
 PAPER_PAIRS: tuple[tuple[str, str, str], ...] = (
@@ -109,6 +111,13 @@ def improvement_probability(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (greater + 0.5 * ties).mean(-1)
 
 
+def _stream(seed: int, *names: str) -> np.random.Generator:
+    """The bootstrap's random stream for one method (or one pair), from the seed and the
+    names alone: adding a method to a comparison leaves every other method's intervals as they
+    were (one shared stream shifted them all by up to 0.003)."""
+    return np.random.default_rng([seed, *(zlib.crc32(n.encode()) for n in names)])
+
+
 def _interval(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     low, high = np.percentile(samples, [2.5, 97.5], axis=0)
     return low, high
@@ -118,9 +127,9 @@ def interval_estimates(scores: dict[str, np.ndarray], *, reps: int = 2000, seed:
     """Per method: each aggregate as [point, low, high] (95 %, percentile), and its runs and cells."""
     from rliable import metrics
 
-    rng = np.random.default_rng(seed)
     out = {}
     for method, s in scores.items():
+        rng = _stream(seed, method)
         point = [metrics.aggregate_iqm(s), metrics.aggregate_median(s), metrics.aggregate_mean(s)]
         low, high = _interval(aggregates(stratified_resample(s, reps, rng)))
         out[method] = {**{name: [float(point[i]), float(low[i]), float(high[i])]
@@ -136,11 +145,11 @@ def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS + PROJECT_PAIRS
     than ``MIN_RUNS`` runs."""
     from rliable import metrics
 
-    rng = np.random.default_rng(seed)
     out = []
     for x, y, claim in pairs:
         if x not in scores or y not in scores:
             continue
+        rng = _stream(seed, x, y)
         point = float(metrics.probability_of_improvement(scores[x], scores[y]))
         boot = improvement_probability(stratified_resample(scores[x], reps, rng),
                                        stratified_resample(scores[y], reps, rng))
@@ -166,9 +175,9 @@ def performance_profiles(scores: dict[str, np.ndarray], *, reps: int = 2000, see
     distribution), with 95 % bands."""
     from rliable import library
 
-    rng = np.random.default_rng(seed)
     out = {}
     for method, s in scores.items():
+        rng = _stream(seed, "profile", method)
         share = library.score_distributions(s, TAUS)
         boot = (stratified_resample(s, reps, rng)[..., None] > TAUS).mean((1, 2))  # [reps, taus]
         low, high = _interval(boot)

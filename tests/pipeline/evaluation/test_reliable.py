@@ -59,6 +59,17 @@ def test_intervals_agree_with_rliables_bootstrap():
     assert ours[1] < ours[0] < ours[2]
 
 
+def test_adding_a_method_leaves_the_others_intervals_as_they_were():
+    rng = np.random.default_rng(3)
+    scores = {"A": _scores(rng, runs=5), "B": _scores(rng, runs=3, shift=0.1)}
+    more = {"C": _scores(rng, runs=3), **scores}  # C first: a shared stream would shift A and B
+    for kind in (reliable.interval_estimates, reliable.performance_profiles):
+        before, after = kind(scores, reps=200), kind(more, reps=200)
+        assert before["A"] == after["A"] and before["B"] == after["B"]
+    pairs = [("A", "B", "a"), ("C", "A", "c")]
+    assert reliable.improvement(scores, pairs, reps=200) == reliable.improvement(more, pairs, reps=200)[:1]
+
+
 def test_verdicts_follow_the_interval():
     rng = np.random.default_rng(3)
     far = {"Ref+MetaRL": _scores(rng, shift=0.3), "REDQ": _scores(rng)}
