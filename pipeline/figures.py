@@ -7,8 +7,10 @@ Each figure (``pipeline.evaluation.scenarios.SCENARIOS``) names the recipe runs 
 (``FigureRun``); they live in ``--runs-dir`` under the comparison harness's names
 (``<recipe>__<preset>__seed<N>``, plus a tag such as ``__diagonal``).
 With ``--train`` the missing ones are trained first, one at a time, a killed run resuming from
-its checkpoint; without it a missing run is one error line and exit 2. ``--seed N`` reads (and
-trains) every model at training seed N instead of the figures' seed 0: a second seed's figure.
+its checkpoint; without it a missing run is one error line and exit 2. Fig. 11 reads only each
+run's ``results.json`` (``NEEDS_CHECKPOINT``), so runs whose small files were kept count as
+finished. ``--seed N`` reads (and trains) every model at training seed N instead of the
+figures' seed 0: a second seed's figure.
 """
 
 from __future__ import annotations
@@ -38,11 +40,12 @@ def main(argv: list[str] | None = None) -> int:
         for name in names:
             runs = {key: dataclasses.replace(run, seed=args.seed)
                     for key, run in SCENARIOS[name].RUNS.items()}
+            checkpoint = getattr(SCENARIOS[name], "NEEDS_CHECKPOINT", True)
             if args.train:
-                train_missing(runs.values(), args.preset, args.runs_dir)
+                train_missing(runs.values(), args.preset, args.runs_dir, checkpoint=checkpoint)
             run_dirs = {key: run.folder(args.preset, args.runs_dir) for key, run in runs.items()}
             missing = [run.folder(args.preset, args.runs_dir) for run in runs.values()
-                       if not run.finished(args.preset, args.runs_dir)]
+                       if not run.finished(args.preset, args.runs_dir, checkpoint=checkpoint)]
             if missing:
                 raise CliError(f"{name} needs the finished run(s) {', '.join(missing)}; "
                                "train them with --train (or point --runs-dir at them)")

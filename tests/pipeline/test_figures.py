@@ -6,13 +6,14 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pipeline import figures
 from pipeline.evaluation.scenarios import fig11_k_joints
-from pipeline.evaluation.scenarios.runs import STUCK, train_missing
+from pipeline.evaluation.scenarios.runs import ROUGH, STUCK, train_missing
 from tests.conftest import assert_png_drawn, untrained_run
 
 # Every figure but Fig. 11 through the command line (Fig. 11's six models: two of them below).
@@ -122,6 +123,39 @@ def test_fig10_from_an_untrained_checkpoint_reads_every_context(tmp_path, monkey
     assert summary["misclassified"] == 60 - np.trace(confusion)
     assert json.loads((tmp_path / "out" / "fig10.json").read_text())["contexts"] == 60
     assert_png_drawn(tmp_path / "out" / "fig10_latent.png")
+
+
+def write_results_only(run, k: int, runs_dir) -> None:
+    """A finished run's ``results.json`` with the keys Fig. 11 reads, and no checkpoint: the
+    small files a session kept of a run whose checkpoint is gone."""
+    folder = Path(run.folder("smoke", str(runs_dir)))
+    folder.mkdir(parents=True)
+    summary = {f"{split}/{name}": {"MELV": 0.1 * k, "MERP": 0.9}
+               for split in ("train", "test") for name in ("Ref-Only", "Ref+MetaRL")}
+    combo = "+".join(f"J{i}" for i in range(k))
+    results = {"method": "Ref+MetaRL", "summary": summary, "splits": {"train": [combo], "test": [combo]},
+               "recognizer": {"accuracy": 1.0}}
+    (folder / "results.json").write_text(json.dumps(results))
+
+
+def test_fig11_draws_from_kept_results_without_checkpoints_and_trains_nothing(tmp_path, capsys):
+    for k, run in STUCK.items():
+        write_results_only(run, k, tmp_path / "runs")
+    code = figures.main(["fig11", "--train", "--preset", "smoke", "--runs-dir", str(tmp_path / "runs"),
+                         "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 0 and "started" not in err, err  # the harness names each run it starts
+    assert not list((tmp_path / "runs").rglob("*.pt"))
+    rows = read(tmp_path, "fig11.json")["rows"]
+    assert {k: row["summary"]["test/Ref+MetaRL"]["MELV"] for k, row in rows.items()} == {
+        str(k): pytest.approx(0.1 * k) for k in STUCK}
+
+
+def test_a_figure_that_rolls_out_its_model_still_needs_the_checkpoint(tmp_path, capsys):
+    write_results_only(ROUGH, 1, tmp_path / "runs")
+    code = figures.main(["fig9", "--preset", "smoke", "--runs-dir", str(tmp_path / "runs"), "--out", "x"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "fig9 needs the finished run(s)" in err, err
 
 
 @pytest.mark.parametrize("args, expected", [

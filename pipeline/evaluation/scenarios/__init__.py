@@ -1,7 +1,8 @@
 """The scenario-figure registry (``python -m pipeline.figures NAME``): per figure, the
 trained runs it needs (``RUNS``: key -> ``FigureRun``) and its ``draw(run_dirs, out_dir)``.
 
-A new figure is a file here with ``RUNS`` and ``draw`` plus one ``SCENARIOS`` entry.
+A new figure is a file here with ``RUNS`` and ``draw`` plus one ``SCENARIOS`` entry; a figure
+that reads only its runs' ``results.json`` sets ``NEEDS_CHECKPOINT = False``.
 """
 
 from __future__ import annotations

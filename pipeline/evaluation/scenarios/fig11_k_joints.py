@@ -19,6 +19,9 @@ from pipeline.evaluation.scenarios.common import read_json  # noqa: E402
 from pipeline.evaluation.scenarios.runs import STUCK  # noqa: E402
 
 RUNS = {f"stuck{k}": run for k, run in STUCK.items()}
+NEEDS_CHECKPOINT = False
+"""``draw`` reads only each run's ``results.json``, so a run whose small files were kept (the
+six take 4-6 h here, more than one sitting) counts as finished without its checkpoint."""
 
 
 def draw(run_dirs: dict[str, str], out_dir: str) -> dict:

@@ -29,10 +29,12 @@ class FigureRun:
     def folder(self, preset: str, runs_dir: str) -> str:
         return os.path.join(runs_dir, self.name(preset))
 
-    def finished(self, preset: str, runs_dir: str) -> bool:
+    def finished(self, preset: str, runs_dir: str, *, checkpoint: bool = True) -> bool:
+        """The run's ``results.json`` is there, and its last checkpoint unless ``checkpoint``
+        is False (a figure that reads only the run's own evaluation)."""
         d = self.folder(preset, runs_dir)
-        return (os.path.isfile(os.path.join(d, "checkpoints", "last.pt"))
-                and os.path.isfile(os.path.join(d, "results.json")))
+        return (os.path.isfile(os.path.join(d, "results.json"))
+                and (not checkpoint or os.path.isfile(os.path.join(d, "checkpoints", "last.pt"))))
 
 
 DIAGONAL = FigureRun("meta_sac", 0, ("--experiment", "diagonal"), "diagonal")
@@ -43,11 +45,12 @@ STUCK = {k: FigureRun("meta_sac", 0, ("--experiment", f"stuck{k}"), f"stuck{k}")
 """Fig. 11 (and Fig. 12 with k = 2): Ref+MetaRL on tasks of k stuck joints."""
 
 
-def train_missing(runs, preset: str, runs_dir: str) -> None:
-    """Train the unfinished ``runs`` one at a time (a killed one resumes from its checkpoint)."""
+def train_missing(runs, preset: str, runs_dir: str, *, checkpoint: bool = True) -> None:
+    """Train the unfinished ``runs`` one at a time (a killed one resumes from its checkpoint);
+    ``checkpoint`` as in ``FigureRun.finished``."""
     jobs = []
     for run in dict.fromkeys(runs):
-        if not run.finished(preset, runs_dir):
+        if not run.finished(preset, runs_dir, checkpoint=checkpoint):
             jobs.append((run.name(preset), job_command(run.recipe, run.seed, preset, runs_dir, list(run.args),
                                                        name=run.name(preset))))
     run_jobs(jobs, runs_dir, 1)
