@@ -205,6 +205,8 @@ def run_jobs(jobs: list[tuple[str, list[str]]], runs_dir: str, parallel: int = 1
     """Run (name, command) training jobs, ``parallel`` at a time, each logging to
     ``runs_dir/<name>.log``, with a bar over the jobs."""
     jobs = list(jobs)
+    if not jobs:  # every run already finished: no empty 0/0 bar on the console
+        return
     os.makedirs(runs_dir, exist_ok=True)
     running: list[tuple[str, subprocess.Popen, float]] = []
     bar = tqdm(total=len(jobs), desc="comparison runs", unit="run", dynamic_ncols=True)

@@ -145,6 +145,7 @@ def test_fig11_draws_from_kept_results_without_checkpoints_and_trains_nothing(tm
                          "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 0 and "started" not in err, err  # the harness names each run it starts
+    assert "comparison runs" not in err, err  # nor an empty bar over no runs
     assert not list((tmp_path / "runs").rglob("*.pt"))
     rows = read(tmp_path, "fig11.json")["rows"]
     assert {k: row["summary"]["test/Ref+MetaRL"]["MELV"] for k, row in rows.items()} == {
