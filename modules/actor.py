@@ -7,6 +7,7 @@ from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
+from modules.fp32_output import keep_output_fp32
 from pipeline.world import keys
 
 
@@ -23,8 +24,8 @@ class ActorCore(nn.Module):
     def __init__(self, obs_dim: int, latent_dim: int, action_dim: int,
                  hidden: tuple[int, ...] = (300, 300, 300), init_scale: float = 0.2):
         super().__init__()
-        self.net = MLP(in_features=obs_dim + latent_dim, out_features=2 * action_dim,
-                       num_cells=list(hidden), activation_class=nn.ReLU)
+        self.net = keep_output_fp32(MLP(in_features=obs_dim + latent_dim, out_features=2 * action_dim,
+                                        num_cells=list(hidden), activation_class=nn.ReLU))
         last = self.net[-1]
         with torch.no_grad():
             last.weight.mul_(0.01)

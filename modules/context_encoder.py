@@ -12,6 +12,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import MLP
 
+from modules.fp32_output import keep_output_fp32
 from pipeline.world import keys
 
 MIN_VAR = 1e-7
@@ -55,8 +56,8 @@ class ContextEncoder(nn.Module):
             self.register_buffer("input_shift", torch.zeros(features))
             self.register_buffer("input_scale", torch.ones(features))
             self.register_buffer("normalization_fitted", torch.zeros((), dtype=torch.bool))
-        self.net = MLP(in_features=features, out_features=2 * latent_dim, num_cells=list(hidden),
-                       activation_class=nn.ReLU)
+        self.net = keep_output_fp32(MLP(in_features=features, out_features=2 * latent_dim,
+                                        num_cells=list(hidden), activation_class=nn.ReLU))
 
     def _with_delta(self, context: torch.Tensor) -> torch.Tensor:
         d = self.state_dim
@@ -83,6 +84,19 @@ class ContextEncoder(nn.Module):
         out = self.net(self.features(context))
         loc, raw = out.split(self.latent_dim, dim=-1)
         return product_of_gaussians(loc, nn.functional.softplus(raw))
+
+    def posteriors(self, contexts: list[torch.Tensor]) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """``forward`` of each context (of any batch shape and length) in one pass of the network:
+        the same numbers within float rounding, one larger matrix product per layer."""
+        if len(contexts) == 1:
+            return [self(contexts[0])]
+        rows = [c.reshape(-1, c.shape[-1]) for c in contexts]
+        out = self.net(self.features(torch.cat(rows)))
+        posteriors = []
+        for c, part in zip(contexts, out.split([len(r) for r in rows])):
+            loc, raw = part.reshape(*c.shape[:-1], -1).split(self.latent_dim, dim=-1)
+            posteriors.append(product_of_gaussians(loc, nn.functional.softplus(raw)))
+        return posteriors
 
 
 def make_context_encoder(transition_dim: int, latent_dim: int = 5,

@@ -6,6 +6,7 @@ import torch
 from torch import nn
 from torchrl.modules import MLP, ValueOperator
 
+from modules.fp32_output import keep_output_fp32
 from pipeline.world import keys
 
 
@@ -13,8 +14,8 @@ class QCore(nn.Module):
     def __init__(self, obs_dim: int, action_dim: int, latent_dim: int,
                  hidden: tuple[int, ...] = (300, 300, 300)):
         super().__init__()
-        self.net = MLP(in_features=obs_dim + action_dim + latent_dim, out_features=1,
-                       num_cells=list(hidden), activation_class=nn.ReLU)
+        self.net = keep_output_fp32(MLP(in_features=obs_dim + action_dim + latent_dim, out_features=1,
+                                        num_cells=list(hidden), activation_class=nn.ReLU))
 
     def forward(self, observation, action, z):
         return self.net(torch.cat([observation, action, z], -1))
@@ -23,8 +24,8 @@ class QCore(nn.Module):
 class VCore(nn.Module):
     def __init__(self, obs_dim: int, latent_dim: int, hidden: tuple[int, ...] = (300, 300, 300)):
         super().__init__()
-        self.net = MLP(in_features=obs_dim + latent_dim, out_features=1, num_cells=list(hidden),
-                       activation_class=nn.ReLU)
+        self.net = keep_output_fp32(MLP(in_features=obs_dim + latent_dim, out_features=1,
+                                        num_cells=list(hidden), activation_class=nn.ReLU))
 
     def forward(self, observation, z):
         return self.net(torch.cat([observation, z], -1))

@@ -6,6 +6,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import MLP
 
+from modules.fp32_output import keep_output_fp32
 from pipeline.world import keys
 
 
@@ -14,8 +15,8 @@ class Recognizer(nn.Module):
 
     def __init__(self, latent_dim: int = 5, hidden: tuple[int, ...] = (200, 200, 200), num_legs: int = 4):
         super().__init__()
-        self.net = MLP(in_features=latent_dim, out_features=num_legs, num_cells=list(hidden),
-                       activation_class=nn.ReLU)
+        self.net = keep_output_fp32(MLP(in_features=latent_dim, out_features=num_legs,
+                                        num_cells=list(hidden), activation_class=nn.ReLU))
 
     def forward(self, z):
         return self.net(z)

@@ -1,7 +1,7 @@
 """Benchmarks (not timed tests).
 
     python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--engine mujoco] [--json FILE]
-    python -m pipeline.bench update [--threads N] [--no-compile] [--json FILE]
+    python -m pipeline.bench update [--threads N] [--no-compile] [--settings-only] [--json FILE]
     python -m pipeline.bench loop [--robot a1|lite3] [--rounds N] [--no-ray] [--json FILE]
     python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
 
@@ -30,8 +30,14 @@ from pipeline.world.sim import ENGINES
 
 
 def bench_update_cli(args) -> dict:
+    from pipeline.benchmarks.limit import bench_settings
+    from pipeline.benchmarks.limit import report as settings_report
     from pipeline.benchmarks.update import bench_update
 
+    settings = bench_settings(steps=args.steps, rounds=args.rounds)
+    print(settings_report(settings), flush=True)
+    if args.settings_only:
+        return {"quick_settings": settings}
     torch.set_num_threads(args.threads)
     result = bench_update(batch=args.batch_size, context=args.context_batch_size, steps=args.steps,
                           rounds=args.rounds, compile=args.compile)
@@ -48,13 +54,13 @@ def bench_update_cli(args) -> dict:
             warm = result["warmup_s"][name]
             print(f"  {label}: {result[f'{name}_ms']:.1f} ms ({result[f'{name}_vs_project']:.2f}x of eager "
                   f"with torch's default Adam{work}; first 3 calls {warm:.1f} s)", flush=True)
-    return result
+    return {**result, "quick_settings": settings}
 
 
 def bench_loop_cli(args) -> dict:
     from pipeline.benchmarks.loop import CASES, bench_loop, report
 
-    cases = [c for c in CASES if c[0] != "ray"] if args.no_ray else CASES
+    cases = [c for c in CASES if c.collector != "ray"] if args.no_ray else CASES
     result = bench_loop(robot_from_args(args), rounds=args.rounds, cases=cases, urdf=args.urdf)
     print(report(result))
     return result
@@ -92,6 +98,9 @@ def main(argv: list[str] | None = None) -> int:
     upd.add_argument("--threads", type=int, default=2, help="torch intra-op threads of the learner")
     upd.add_argument("--compile", action=argparse.BooleanOptionalAction, default=True,
                      help="also time the torch.compile'd objective (about 30 s of compilation)")
+    upd.add_argument("--settings-only", action="store_true",
+                     help="only the quick preset's step in each setting (precision, passes, threads) "
+                          "against the GEMM peak; not the Table II project-vs-plain comparison")
     upd.add_argument("--json", default=None, help="also write the figures to this file")
     loop = sub.add_parser("loop", help="the quick preset's training loop with each collector")
     add_robot_args(loop)

@@ -31,13 +31,20 @@ sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
 
 from pipeline.cli import parse_config, run_recipe  # noqa: E402
 from pipeline.envs.stack import env_for_share  # noqa: E402
-from pipeline.evaluation.diagnostics import collect_adaptation_contexts, diagnose, diagnostic_metrics  # noqa: E402
+from pipeline.evaluation.diagnostics import (  # noqa: E402
+    adaptation_contexts,
+    adaptation_contexts_job,
+    add_adaptation_contexts,
+    diagnose,
+    diagnostic_metrics,
+)
 from pipeline.evaluation.evaluate import eval_metrics, evaluate  # noqa: E402
 from pipeline.evaluation.methods import Method, register  # noqa: E402
 from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
 from pipeline.evaluation.run_report import finish_run  # noqa: E402
 from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts  # noqa: E402
 from pipeline.learn.agent import Agent  # noqa: E402
+from pipeline.learn.background import BackgroundJobs, can_ship  # noqa: E402
 from pipeline.learn.buffers import TaskBuffers  # noqa: E402
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
 from pipeline.learn.collection import make_rounds, round_stats  # noqa: E402
@@ -51,6 +58,7 @@ from pipeline.learn.run_setup import (  # noqa: E402
 )
 from pipeline.learn.runspec import RunSpec  # noqa: E402
 from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
+from pipeline.learn.threads import LearnerThreads  # noqa: E402
 from pipeline.learn.update import make_update_step  # noqa: E402
 from pipeline.learn.validation import (  # noqa: E402
     COLLECTED_RECOGNIZER_CONTEXTS,
@@ -65,7 +73,13 @@ from pipeline.learn.validation import (  # noqa: E402
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
 from pipeline.world.errors import RunFailure  # noqa: E402
-from pipeline.world.faults import level_for_progress, reference_leg_avoiding, task_leg, task_legs  # noqa: E402
+from pipeline.world.faults import (  # noqa: E402
+    FAULT_KINDS,
+    level_for_progress,
+    reference_leg_avoiding,
+    task_leg,
+    task_legs,
+)
 from pipeline.world.robots import LEGS, make_robot  # noqa: E402
 from pipeline.world.sim import SimConfig  # noqa: E402
 
@@ -210,6 +224,12 @@ class Config(TrainConfig):
     """recognizer_contexts adaptation or both: collections the store keeps per task, newest first; 0
     keeps them all (with eight, 32 per task, the recognizer learned its contexts by heart:
     results/encoder/README.md)."""
+    adaptation_contexts_where: str = "background"
+    """recognizer_contexts adaptation or both: where the contexts are collected: learner (in this
+    process, between rounds, while no update runs) or background (one more process, on the core
+    the collection worker leaves idle; each collection's result joins the store
+    max(1, adaptation_contexts_every // 2) rounds after it starts: pipeline/learn/background.py).
+    A fault kind that does not pickle (a class defined inside a function) keeps them here."""
     diagnose_every: int = ranged(100, NON_NEGATIVE)
     """Rounds between the selection module's training-time diagnostics (the recognizer per leg, a
     probe of the task from z and the KL per latent dimension on fresh Algorithm-2 contexts, logged
@@ -224,6 +244,11 @@ class Config(TrainConfig):
     """Adam's implementation: default (torch's choice), foreach or fused (pipeline.bench update)."""
     compile: bool = False
     """torch.compile the loss's forward (pipeline.bench update measures eager against compiled)."""
+    precision: str = "bf16"
+    """bf16 (the loss's forward under CPU bf16 autocast, every network's output layer, the
+    parameters and Adam's state in float32: pipeline/learn/precision.py) or fp32. bf16 halves
+    the quick preset's step on a CPU with AVX-512 BF16 (pipeline.bench update); learning held
+    at 2 seeds against fp32 (results/learner-speed/README.md)."""
     collector: str = "multiprocess"
     """sync (rounds in this process, one phase after the other), multiprocess (rounds in
     worker processes while the learner updates) or ray (the same on Ray actors)."""
@@ -235,6 +260,9 @@ class Config(TrainConfig):
     """The learner's torch intra-op threads; 0 means min(2, CPU count) minus one per
     collection worker (at least 1). Give 1 per process when several trainings share a
     2-core machine: 2 threads each there ran 10x slower (spin-waits)."""
+    thread_schedule: str = "idle_core"
+    """fixed (torch_threads throughout) or idle_core (with worker collectors: one more learner
+    thread while the workers wait for the next round; pipeline/learn/threads.py)."""
 
 
 METHOD = register(Method.of(Config, color="C1", order=1))
@@ -282,7 +310,8 @@ def main(cfg: Config) -> dict:
     np.random.seed(cfg.seed)
     workers = cfg.num_workers if cfg.collector != "sync" else 0
     threads = learner_threads(cfg.torch_threads, workers)
-    torch.set_num_threads(threads)
+    learner = LearnerThreads(cfg.thread_schedule, busy=threads,
+                             idle=max(threads, min(os.cpu_count() or 1, threads + workers)))
     robot = make_robot(cfg.robot, cfg.urdf)
     splits = task_splits(cfg.experiment)
     tasks = training_tasks(cfg.experiment, cfg.train_tasks)
@@ -312,7 +341,7 @@ def main(cfg: Config) -> dict:
     loss = make_loss(cfg, agent)
     target_updater = loss.target_updater(cfg.tau)
     optimizer = make_optimizer(loss, agent.actor, lr=cfg.lr, actor_lr=cfg.actor_lr, adam=cfg.adam)
-    update = make_update_step(loss, optimizer, target_updater, compile=cfg.compile)
+    update = make_update_step(loss, optimizer, target_updater, compile=cfg.compile, precision=cfg.precision)
 
     # Per-task buffers and the round source: the collector with z first, then the actor.
     buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
@@ -328,6 +357,10 @@ def main(cfg: Config) -> dict:
     keep = cfg.adaptation_contexts_keep * cfg.adaptation_contexts_per_task or None
     collected = cfg.use_context and cfg.recognizer_contexts in COLLECTED_RECOGNIZER_CONTEXTS
     recognizer_store = AdaptationContexts(n, keep) if collected else None
+    fault_kind = FAULT_KINDS[cfg.fault_kind]
+    background = (BackgroundJobs(adaptation_contexts_job, lag=max(1, cfg.adaptation_contexts_every // 2))
+                  if collected and cfg.adaptation_contexts_where == "background" and can_ship(fault_kind)
+                  else None)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
     parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
@@ -336,7 +369,18 @@ def main(cfg: Config) -> dict:
     frames, rounds, updates = (restore(state, parts, faults=source.curriculum, log=log, timer=timer)
                                if state is not None else (0, 0, 0))
 
+    def take_contexts(*, everything: bool = False) -> None:
+        """The background's finished adaptation contexts into the store (due ones, or all)."""
+        try:
+            done = background.drain(rounds, everything=everything)
+        except Exception as err:  # the background process died or its job failed
+            raise RunFailure(f"the background adaptation-context process failed: {err}") from None
+        for got in done:
+            add_adaptation_contexts(recognizer_store, got)
+
     def checkpoint(path: str) -> None:
+        if background is not None:
+            take_contexts(everything=True)  # a resumed run must not lose a collection in flight
         counters = {"frames": frames, "rounds": rounds, "updates": updates}
         save_checkpoint(path, snapshot(parts, counters, faults=source.curriculum, log=log, timer=timer,
                                        config=dataclasses.asdict(cfg), run_name=name))
@@ -357,21 +401,31 @@ def main(cfg: Config) -> dict:
             bar.close()
             checkpoint(last_path)
             source.shutdown()
+            if background is not None:
+                background.shutdown()
             raise RunFailure(f"{err}; the learner's state at round {rounds} is in {last_path}; "
                                  f"continue with --resume {last_path}") from None
         frames += got
         stats = round_stats(data, [robots[r] for r in robots_in])
         if recognizer_store is not None and rounds % cfg.adaptation_contexts_every == 0:
-            with timer("adaptation_contexts"):
-                collect_adaptation_contexts(recognizer_store, agent, spec, robot, tasks,
-                                            cfg.adaptation_contexts_per_task,
-                                            seed=ADAPTATION_SEED + 100 * rounds)
+            seed = ADAPTATION_SEED + 100 * rounds
+            with timer("adaptation_contexts"):  # with background: the hand-over alone
+                if background is None:
+                    add_adaptation_contexts(recognizer_store, adaptation_contexts(
+                        agent, spec, robot, tasks, cfg.adaptation_contexts_per_task, seed=seed))
+                else:
+                    background.submit(rounds, {k: v.clone() for k, v in agent.state_dict().items()},
+                                      spec.config, tasks, cfg.adaptation_contexts_per_task, seed, fault_kind)
+        if background is not None:
+            with timer("adaptation_contexts_wait"):
+                take_contexts()
         if frames >= cfg.warmup_frames and buffers.ready(1):
             owed += cfg.updates_per_round * got / frames_per_round  # the preset's update ratio
             with timer("update"):
                 if agent.encoder.state_dim is not None and not agent.encoder.normalization_fitted:
                     agent.encoder.fit_normalization(buffers.transitions(NORMALIZATION_SAMPLES))
                 for _ in range(int(owed)):
+                    learner.update(source.worker_idle())
                     batch, context = buffers.sample()
                     extra = {}
                     if recognizer_store is not None and len(recognizer_store):
@@ -404,6 +458,9 @@ def main(cfg: Config) -> dict:
             checkpoint(last_path)
     bar.close()
     source.shutdown()
+    if background is not None:
+        background.shutdown()
+    learner.update(False)
     log.write_csv(os.path.join(run_dir, "metrics.csv"))
     plot_learning_curves(log.history, robots, os.path.join(run_dir, "learning_curves.png"),
                          f"{cfg.method} on {robot.name}, seed {cfg.seed}")

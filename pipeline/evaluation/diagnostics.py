@@ -84,18 +84,54 @@ def held_out_contexts(agent, spec, robot, tasks, per_task: int, seed: int = DIAG
             "predicted_leg": np.array(predicted), "context": np.concatenate(raw)}
 
 
-def collect_adaptation_contexts(store, agent, spec, robot, tasks, per_task: int, seed: int) -> bool:
-    """Add ``per_task`` fresh Algorithm-2 contexts of every task to ``store``
-    (``pipeline.learn.adaptation_contexts.AdaptationContexts``), torch's random stream kept as it
-    was. False, and nothing added, when a task's robots all fell before the context was full."""
+def adaptation_contexts(agent, spec, robot, tasks, per_task: int, seed: int) -> list | None:
+    """``per_task`` fresh Algorithm-2 contexts of every task: [(task index, contexts
+    [per_task, adapt_steps, D], leg)], torch's random stream kept as it was; None when a task's
+    robots all fell before the context was full. The episodes seed their own streams, so the
+    contexts depend on the weights and ``seed`` alone (in this process or another)."""
     try:
         with torch.random.fork_rng():
             got = held_out_contexts(agent, spec, robot, tasks, per_task, seed=seed)
     except RunFailure:
+        return None
+    return [(t, torch.from_numpy(got["context"][got["task"] == task]), task_leg(task))
+            for t, task in enumerate(tasks)]
+
+
+def add_adaptation_contexts(store, collected: list | None) -> bool:
+    """Add what ``adaptation_contexts`` returned to ``store``
+    (``pipeline.learn.adaptation_contexts.AdaptationContexts``); False when it was None."""
+    if collected is None:
         return False
-    for t, task in enumerate(tasks):
-        store.add(t, torch.from_numpy(got["context"][got["task"] == task]), task_leg(task))
+    for t, contexts, leg in collected:
+        store.add(t, contexts, leg)
     return True
+
+
+def collect_adaptation_contexts(store, agent, spec, robot, tasks, per_task: int, seed: int) -> bool:
+    """``adaptation_contexts`` of ``agent`` added to ``store``, in this process."""
+    return add_adaptation_contexts(store, adaptation_contexts(agent, spec, robot, tasks, per_task, seed))
+
+
+def adaptation_contexts_job(agent_state: dict, config: dict, tasks, per_task: int, seed: int,
+                            fault_kind=None) -> list | None:
+    """``adaptation_contexts`` in another process (``pipeline.learn.background``): the agent is
+    rebuilt from its config (a run's config dict) and ``agent_state``, the robot from the config;
+    ``fault_kind``, the run's ``FaultKind``, joins that process's registry if it is not there
+    (a kind registered at run time in the learner's process)."""
+    from pipeline.learn.agent import Agent
+    from pipeline.learn.runspec import RunSpec
+    from pipeline.world.faults import FAULT_KINDS
+    from pipeline.world.robots import make_robot
+
+    if fault_kind is not None:
+        FAULT_KINDS.setdefault(fault_kind.name, fault_kind)
+
+    spec = RunSpec(config)
+    agent = Agent(spec.agent_config())
+    agent.load_state_dict(agent_state)
+    return adaptation_contexts(agent, spec, make_robot(config["robot"], config.get("urdf")), tasks,
+                               per_task, seed)
 
 
 def recognizer_report(true_leg: np.ndarray, predicted_leg: np.ndarray) -> dict:

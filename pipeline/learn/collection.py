@@ -2,7 +2,8 @@
 
 ``SyncRounds`` runs a round (``pipeline.learn.round``) in this process (the reference loop;
 the tests' determinism checks use it); ``pipeline.learn.workers.WorkerRounds`` runs rounds in
-worker processes or on Ray. Both offer ``collect(buffers)``, ``set_level``, ``publish`` and ``shutdown``.
+worker processes or on Ray. Both offer ``collect(buffers)``, ``set_level``, ``publish``, ``worker_idle``
+and ``shutdown``.
 """
 
 from __future__ import annotations
@@ -90,6 +91,10 @@ class SyncRounds:
 
     def publish(self) -> None:
         """Nothing to send: this process's policy is the learner's."""
+
+    def worker_idle(self) -> bool:
+        """No worker here: the learner has every thread it was given."""
+        return False
 
     def shutdown(self) -> None:
         self.collector.shutdown()

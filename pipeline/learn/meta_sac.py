@@ -37,6 +37,7 @@ import math
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torch import nn
+from torch.profiler import record_function
 from torchrl.objectives import SACLoss, SoftUpdate
 from torchrl.objectives.sac import compute_rsample_log_prob
 from torchrl.objectives.utils import distance_loss
@@ -45,15 +46,20 @@ from modules.context_encoder import kl_to_standard_normal
 from pipeline.world import keys
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 
+ACTOR_PARAMS = (keys.LOC, keys.SCALE)
+"""The actor's distribution parameters, which the actor loss writes into the tensordict it reads."""
+
 
 class _PaperSACLoss(SACLoss):
     gamma = 0.99
+    reuse_actor_pass = True
+    """V's target draws its action from the actor loss's (loc, scale) rather than a second pass."""
 
     def qvalue_v1_loss(self, tensordict: TensorDictBase):
         # The TD(0) target of eq. (4) by hand: TorchRL's value estimator runs V on s
         # and s' (it is built for advantages), twice the work where only V_target(s') counts.
         nxt = tensordict.get("next")
-        with torch.no_grad(), self.target_value_network_params.to_module(
+        with torch.no_grad(), record_function("target_nets"), self.target_value_network_params.to_module(
                 self.value_network, preserve_module_state=False):
             v_next = self.value_network(nxt.select(*self.value_network.in_keys).copy())
         v_next = v_next.get(self.tensor_keys.value).squeeze(-1)
@@ -69,12 +75,19 @@ class _PaperSACLoss(SACLoss):
         # TorchRL keeps only V's inputs here, but our actor reads its own (noisy)
         # observation, so the actor's inputs are kept too. Otherwise as in TorchRL.
         in_keys = list(dict.fromkeys([*self.value_network.in_keys, *self.actor_network.in_keys]))
-        td = tensordict.select(*in_keys, strict=False).detach()
+        kept = ACTOR_PARAMS if self.reuse_actor_pass else ()
+        td = tensordict.select(*in_keys, *kept, strict=False).detach()
         with self.value_network_params.to_module(self.value_network, preserve_module_state=False):
             self.value_network(td)
         pred = td.get(self.tensor_keys.value).squeeze(-1)
-        with self.target_actor_network_params.to_module(self.actor_network, preserve_module_state=False):
-            dist = self.actor_network.get_dist(td)
+        if self.reuse_actor_pass and all(k in td.keys() for k in ACTOR_PARAMS):
+            # The actor loss left the actor's (loc, scale) on these inputs in the tensordict, and
+            # the target actor is the actor (delay_actor=False): the same numbers as a second
+            # actor pass, without its cost. A fresh action is drawn from them, as before.
+            dist = self.actor_network[-1].get_dist(td)
+        else:
+            with self.target_actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+                dist = self.actor_network.get_dist(td)
         action, log_p = compute_rsample_log_prob(dist)
         td.set(self.tensor_keys.action, action, inplace=False)
         td = self._vmap_qnetworkN0(td, self._target_nets())
@@ -142,11 +155,14 @@ class MetaSACLoss(nn.Module):
                  action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
                  recognizer_trains_encoder: bool = False, use_context: bool = True,
                  num_qvalue_nets: int = 2, sub_sample_len: int | None = None,
-                 loss_reductions: str = "mean", vmap_critics: bool = False):
+                 loss_reductions: str = "mean", vmap_critics: bool = False, reuse_passes: bool = True):
         """``sub_sample_len``: REDQ's critic ensemble of ``num_qvalue_nets`` (``_EnsembleSACLoss``);
         None: the paper's twin critics, both in the minimum. ``loss_reductions``: one of
         ``LOSS_REDUCTIONS``. ``vmap_critics``: the Q nets in one vmapped call rather than a loop
-        (slower on CPU for 2 nets and for 10: ``pipeline.bench update``)."""
+        (slower on CPU for 2 nets and for 10: ``pipeline.bench update``). ``reuse_passes``: V's
+        target reads the actor loss's (loc, scale) and the recognizer's contexts go through the
+        encoder with the tasks' in one pass; False runs both passes apart, as the step did before
+        (the same numbers within float rounding: the reference of the tests and the bench)."""
         super().__init__()
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
@@ -164,6 +180,7 @@ class MetaSACLoss(nn.Module):
                               delay_actor=False, delay_qvalue=False, delay_value=True,
                               deactivate_vmap=not vmap_critics)
         self.sac.gamma = gamma
+        self.sac.reuse_actor_pass = self.reuse_passes = reuse_passes
         if sub_sample_len is not None:
             self.sac.sub_sample_len = sub_sample_len
             self.sac.subset_generator = torch.Generator().manual_seed(int(torch.randint(2**31, ())))
@@ -171,10 +188,6 @@ class MetaSACLoss(nn.Module):
 
     def target_updater(self, tau: float) -> SoftUpdate:
         return SoftUpdate(self.sac, tau=tau)
-
-    def infer(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Posterior (loc, var) of z for each task's context."""
-        return self.encoder(context)
 
     def forward(self, batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor,
                 recognizer_context: torch.Tensor | None = None,
@@ -185,13 +198,20 @@ class MetaSACLoss(nn.Module):
         adaptation``: contexts collected as Algorithm 2 collects them), or beside the tasks' with
         ``recognizer_with_tasks`` (``recognizer_contexts both``)."""
         tasks, size = batch.shape[:2]
-        if self.use_context:
-            loc, var = self.infer(context)
-            z = loc + var.sqrt() * torch.randn_like(loc)  # reparameterised sample, one per task
-            kl = kl_to_standard_normal(loc, var).mean()
-        else:
-            z, kl = torch.zeros(tasks, self.encoder.latent_dim), torch.zeros(())
-        z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
+        recognizer_own = recognizer_context is not None and self.use_context
+        with record_function("encoder"):
+            if self.use_context:
+                # One encoder pass over both kinds of context: one larger product per layer.
+                contexts = [context, recognizer_context] if recognizer_own else [context]
+                if self.reuse_passes:
+                    (loc, var), *rest = self.encoder.posteriors(contexts)
+                else:
+                    (loc, var), *rest = [self.encoder(c) for c in contexts]
+                z = loc + var.sqrt() * torch.randn_like(loc)  # reparameterised sample, one per task
+                kl = kl_to_standard_normal(loc, var).mean()
+            else:
+                z, kl = torch.zeros(tasks, self.encoder.latent_dim), torch.zeros(())
+            z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
 
         flat = batch.reshape(-1).clone(False)
         reward = flat.get((keys.NEXT, keys.REWARD)) * self.reward_scale
@@ -201,24 +221,28 @@ class MetaSACLoss(nn.Module):
             td.set(keys.Z, value)
             td.set((keys.NEXT, keys.Z), z_rows.detach())
 
-        loss_q, _ = self.sac.qvalue_v1_loss(flat)
+        with record_function("critics"):
+            loss_q, _ = self.sac.qvalue_v1_loss(flat)
         loss_kl = self.kl_weight * kl
         if self.pearl_reductions:  # PEARL's sums: over the Q nets' losses and over the tasks' KL
             loss_q, loss_kl = loss_q * self.sac.num_qvalue_nets, loss_kl * tasks
-        loss_actor, meta = self.sac.actor_loss(detached)
-        loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
-        loss_value, _ = self.sac.value_loss(detached)
-        if recognizer_context is not None and self.use_context:
-            r_loc, r_var = self.infer(recognizer_context)
-            z_recog = r_loc + r_var.sqrt() * torch.randn_like(r_loc)
-            if recognizer_with_tasks:
-                z_recog, legs = torch.cat([z, z_recog]), torch.cat([legs, recognizer_legs])
+        with record_function("actor"):
+            loss_actor, meta = self.sac.actor_loss(detached)
+            loss_alpha = self.sac.alpha_loss(meta["log_prob"]).mean()
+        with record_function("value"):
+            loss_value, _ = self.sac.value_loss(detached)
+        with record_function("recognizer"):
+            if recognizer_own:
+                r_loc, r_var = rest[0]
+                z_recog = r_loc + r_var.sqrt() * torch.randn_like(r_loc)
+                if recognizer_with_tasks:
+                    z_recog, legs = torch.cat([z, z_recog]), torch.cat([legs, recognizer_legs])
+                else:
+                    legs = recognizer_legs
             else:
-                legs = recognizer_legs
-        else:
-            z_recog = z
-        logits = self.recognizer(z_recog if self.recognizer_trains_encoder else z_recog.detach())
-        loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
+                z_recog = z
+            logits = self.recognizer(z_recog if self.recognizer_trains_encoder else z_recog.detach())
+            loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
         return TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor, "loss_value": loss_value,
             "loss_alpha": loss_alpha, "loss_kl": loss_kl, "loss_recognizer": loss_recog,

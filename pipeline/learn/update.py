@@ -1,8 +1,9 @@
 """One gradient step of any registered loss: objective, backward, Adam, target update.
 
 ``compile=True`` runs the objective (the loss modules' forward and the sum of its terms)
-through ``torch.compile``; backward and Adam stay eager. ``python -m pipeline.bench
-update`` measures both on this machine; the recipes default to the faster one.
+through ``torch.compile``; backward and Adam stay eager. ``precision`` bf16 runs that forward
+under CPU bf16 autocast (``pipeline.learn.precision``). ``python -m pipeline.bench update``
+measures each on this machine; the recipes default to the faster one where learning holds.
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ from collections.abc import Callable
 
 import torch
 from tensordict import TensorDictBase
+from torch.profiler import record_function
 
 from pipeline.learn.meta_sac import total_loss
+from pipeline.learn.precision import autocast
 
 ADAM_KINDS = ("default", "foreach", "fused")
 """torch.optim.Adam's implementations: its own choice (a loop over tensors on CPU; what the
@@ -20,12 +23,13 @@ committed results before the throughput work used), multi-tensor (foreach) or on
 
 
 def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, target_updater, *,
-                     compile: bool = False) -> Callable[..., TensorDictBase]:
+                     compile: bool = False, precision: str = "fp32") -> Callable[..., TensorDictBase]:
     """``step(batch, context, legs, actor=True, **extra) -> losses``; ``actor=False`` is the critic
     warm-up; ``extra`` goes to the loss (meta-SAC's ``recognizer_context`` and ``recognizer_legs``)."""
 
     def objective(batch, context, legs, actor: bool, extra: dict):
-        losses = loss(batch, context, legs, **extra)
+        with autocast(precision):
+            losses = loss(batch, context, legs, **extra)
         return total_loss(losses, actor=actor), losses
 
     forward = torch.compile(objective) if compile else objective
@@ -34,8 +38,10 @@ def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, ta
         total, losses = forward(batch, context, legs, actor, extra)
         optimizer.zero_grad()
         total.backward()
-        optimizer.step()
-        target_updater.step()
+        with record_function("optimizer"):
+            optimizer.step()
+        with record_function("target_nets"):
+            target_updater.step()
         return losses
 
     return step

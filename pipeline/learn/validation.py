@@ -115,7 +115,9 @@ def validate_config(cfg) -> None:
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.losses import LOSSES
     from pipeline.learn.meta_sac import LOSS_REDUCTIONS
+    from pipeline.learn.precision import PRECISIONS
     from pipeline.learn.round import CONTEXT_PHASES, LATENT_DRAWS
+    from pipeline.learn.threads import THREAD_SCHEDULES
     from pipeline.learn.update import ADAM_KINDS
     from pipeline.world.sim import TERRAINS
 
@@ -125,7 +127,9 @@ def validate_config(cfg) -> None:
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
                         "encoder_inputs": ENCODER_INPUTS, "loss_reductions": LOSS_REDUCTIONS,
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS,
-                        "latent_draw": LATENT_DRAWS, "context_phases": CONTEXT_PHASES})
+                        "latent_draw": LATENT_DRAWS, "context_phases": CONTEXT_PHASES,
+                        "precision": PRECISIONS, "thread_schedule": THREAD_SCHEDULES,
+                        "adaptation_contexts_where": ("learner", "background")})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:

@@ -203,6 +203,12 @@ class WorkerRounds:
             raise CollectorError(f"sending weights to the {self.kind} workers failed: "
                                  f"{_one_line(err)}") from None
 
+    def worker_idle(self) -> bool:
+        """Whether the workers have finished collecting the next round and wait for the learner
+        (its batch is in the queue): their cores are then free. Ray actors are not watched."""
+        queue = getattr(self.collector, "queue_out", None)
+        return queue is not None and not queue.empty()
+
     def _check_workers(self) -> None:
         for i, proc in enumerate(getattr(self.collector, "procs", [])):
             if not proc.is_alive():

@@ -101,7 +101,9 @@ def test_resume_continues_the_time_totals(tmp_path):
     path = str(Path(part["run_dir"]) / "checkpoints/last.pt")
     state = load_checkpoint(path)
     # train: the loop's wall time; adaptation_contexts: eq. (17)'s own contexts (the default, both)
-    assert set(state["timer"]) == {"collect", "update", "train", "adaptation_contexts"}
+    # handed to the background process, and _wait the learner's wait for them
+    assert set(state["timer"]) == {"collect", "update", "train", "adaptation_contexts",
+                                   "adaptation_contexts_wait"}
     state["timer"] = {"collect": 1000.0, "update": 2000.0}  # marks the totals so they are traceable
     save_checkpoint(path, {k: v for k, v in state.items() if k != "format"})
     resumed = _run(tmp_path, "resumed", "--resume", path)
@@ -281,8 +283,9 @@ def test_adaptation_contexts_per_step_sets_the_cross_entropys_sample(tmp_path, m
         return original(self, per_task, generator)
 
     monkeypatch.setattr(AdaptationContexts, "sample", spy)
+    # every round's collection, due a round later from the background: the second round's steps read it
     _micro(tmp_path, f"per-step-{per_step}", "--adaptation-contexts-per-step", per_step,
-           "--adaptation-contexts-per-task", "8")
+           "--adaptation-contexts-per-task", "8", "--adaptation-contexts-every", "1")
     assert asked and set(asked) == {expected}  # every gradient step, the same share of the store
 
 

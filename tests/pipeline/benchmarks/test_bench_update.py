@@ -59,3 +59,23 @@ def test_bench_update_reports_eager_and_compiled_side_by_side():
         assert result[f"{name}_ms"] == pytest.approx(1e3 * min(result["all_s"][name]))
     # The compiled side's warm-up holds torch.compile's tracing: far longer than an eager warm-up.
     assert result["warmup_s"]["project_compiled"] > 10 * result["warmup_s"]["project_fused_adam"]
+
+
+def test_bench_settings_reports_peak_efficiency_and_parts_for_each_setting():
+    from pipeline.benchmarks.limit import PARTS, SETTINGS, bench_settings
+
+    result = bench_settings(steps=1, rounds=1, config=SMALL, gemm_reps=1, profiled_steps=1)
+    assert set(result["settings"]) == set(SETTINGS)
+    for name, row in result["settings"].items():
+        assert row["gflop"] > 0 and row["gemm_calls"] > 20, name
+        assert row["peak_gflops"]["fp32"] > 0 and row["peak_gflops"]["bf16"] > 0, name
+        assert row["achieved_gflops"] > 0 and row["efficiency"] > 0, name
+        assert set(row["parts_ms"]) == {*PARTS, "rest"}, name
+        # every labelled part of the step ran, backward included, so each has time charged to it
+        labelled = ("encoder", "critics", "actor", "value", "optimizer")
+        assert all(row["parts_ms"][p] > 0 for p in labelled), name
+    flops = {name: row["gflop"] for name, row in result["settings"].items()}
+    # sharing the actor's pass saves its products; the precision and threads change no work
+    assert flops["fp32"] < flops["before"]
+    assert flops["bf16"] == pytest.approx(flops["fp32"]) == pytest.approx(flops["bf16_2threads"])
+    assert result["settings"]["before"]["speedup_vs_before"] == pytest.approx(1.0)

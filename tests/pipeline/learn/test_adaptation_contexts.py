@@ -88,16 +88,17 @@ def test_a_micro_run_collects_adaptation_contexts_and_trains_on_them(tmp_path, m
     from pipeline.evaluation import diagnostics
 
     calls = []
-    real = diagnostics.collect_adaptation_contexts
+    real = diagnostics.adaptation_contexts
 
-    def counting(store, *args, **kwargs):
+    def counting(*args, **kwargs):
         calls.append(kwargs["seed"])
-        return real(store, *args, **kwargs)
+        return real(*args, **kwargs)
 
     module = recipe_module("meta_sac")
-    monkeypatch.setattr(module, "collect_adaptation_contexts", counting)
+    monkeypatch.setattr(module, "adaptation_contexts", counting)
     argv = [*MICRO, "--runs-dir", str(tmp_path), "--recognizer-contexts", "adaptation",
-            "--adaptation-contexts-every", "1", "--adaptation-contexts-per-task", "2"]
+            "--adaptation-contexts-every", "1", "--adaptation-contexts-per-task", "2",
+            "--adaptation-contexts-where", "learner"]
     out = module.main(parse_config(module.Config, module.PRESETS, argv))
     assert calls == [50_000, 50_100]  # one collection per round, fresh seeds each time
     assert out["results"]["wall_s"]["adaptation_contexts"] > 0 and out["updates"] == 4
@@ -117,3 +118,18 @@ def test_collected_contexts_need_a_robot_per_task_and_runs_without_a_context_ign
     config = json.loads((Path(out["run_dir"]) / "config.json").read_text())
     assert config["recognizer_contexts"] == "both" and not config["use_context"]
     assert not out["results"]["wall_s"].get("adaptation_contexts")
+
+
+def test_a_micro_run_collects_adaptation_contexts_in_the_background_and_keeps_them(tmp_path):
+    from pipeline.cli import parse_config
+    from pipeline.learn.checkpoint import load_checkpoint
+
+    module = recipe_module("meta_sac")
+    argv = [*MICRO, "--runs-dir", str(tmp_path), "--recognizer-contexts", "adaptation",
+            "--adaptation-contexts-every", "1", "--adaptation-contexts-per-task", "2"]
+    out = module.main(parse_config(module.Config, module.PRESETS, argv))
+    assert "adaptation_contexts_wait" in out["results"]["wall_s"] and out["updates"] == 4
+    state = load_checkpoint(str(Path(out["run_dir"]) / "checkpoints" / "last.pt"))
+    kept = state["recognizer_contexts"]["contexts"]
+    # two collections (rounds 0 and 1), two contexts per task each, all in the store by the end
+    assert all(c is not None and c.shape[0] == 4 for c in kept)

@@ -214,3 +214,32 @@ def test_vmapped_critics_compute_the_looped_losses():
         out[vmap] = loss(batch, context, legs)
     for key in ("loss_qvalue", "loss_actor", "loss_value"):
         assert torch.allclose(out[True][key], out[False][key], atol=1e-5), key
+
+
+@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 4, "sub_sample_len": 2}])
+def test_shared_passes_give_the_old_steps_losses_and_gradients(ensemble):
+    """``reuse_passes`` (V's target from the actor loss's (loc, scale); one encoder pass for both
+    kinds of context) against the step that ran each pass apart, on one batch and one seed."""
+    torch.manual_seed(3)
+    batch, context, legs = _batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
+    extra = {"recognizer_context": torch.randn(4, 10, transition_dim()),
+             "recognizer_legs": torch.tensor([0, 1, 2, 3]), "recognizer_with_tasks": True}
+    grads, values = {}, {}
+    for reuse in (False, True):
+        torch.manual_seed(0)
+        agent = Agent(SMALL)
+        loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
+                           recognizer=agent.recognizer, recognizer_trains_encoder=True, reuse_passes=reuse,
+                           **ensemble)
+        if ensemble:
+            loss.sac.subset_generator.manual_seed(5)
+        torch.manual_seed(1)
+        out = loss(batch, context, legs, **extra)
+        total_loss(out).backward()
+        values[reuse] = {k: out[k].detach() for k in out.keys()}
+        grads[reuse] = {n: p.grad.clone() for n, p in loss.named_parameters() if p.grad is not None}
+    for k, v in values[False].items():
+        assert torch.allclose(values[True][k], v, rtol=1e-5, atol=1e-6), k
+    assert grads[True].keys() == grads[False].keys() and len(grads[True]) > 10
+    for n, g in grads[False].items():
+        assert torch.allclose(grads[True][n], g, rtol=1e-4, atol=1e-6), n

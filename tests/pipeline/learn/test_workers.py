@@ -211,3 +211,23 @@ def test_worker_rounds_follow_the_learners_level_and_weights():
         assert 4 in levels and saturated
     finally:
         source.shutdown()
+
+
+def test_worker_idle_says_when_the_next_round_waits_in_the_queue():
+    import time
+
+    source, buffers = _source("multiprocess", 1)
+    try:
+        source.collect(buffers)  # the worker starts the next round now
+        deadline = time.monotonic() + 60
+        while not source.worker_idle() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert source.worker_idle()  # its round is in: its core is free until the learner takes it
+        source.collect(buffers)
+    finally:
+        source.shutdown()
+    sync, _ = _source("sync", 1)
+    try:
+        assert not sync.worker_idle()
+    finally:
+        sync.shutdown()
