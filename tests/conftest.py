@@ -20,11 +20,17 @@ sys.path.insert(0, str(ROOT))  # the recipes are scripts in recipes/, imported a
 SHARED_LITE3_URDF = Path(__file__).resolve().parents[1].parent / "shared/robots/lite3/urdf/Lite3.urdf"
 
 
+REQUIRE_LITE3_VAR = "MOTORSTUCK_REQUIRE_LITE3"
+"""Set it (to anything) where the Lite3 cases must run: a missing URDF then fails them."""
+
+
 @pytest.fixture(scope="session")
 def lite3_urdf() -> str:
     """Path to Lite3's URDF (``$LITE3_URDF`` first); skips the test when it is absent."""
     path = Path(os.environ.get(LITE3_ENV_VAR) or SHARED_LITE3_URDF)
     if not path.is_file():
+        if os.environ.get(REQUIRE_LITE3_VAR):  # a moved URDF is then a failure, not five skips
+            pytest.fail(f"Lite3 URDF not found at {path}, and {REQUIRE_LITE3_VAR} is set")
         pytest.skip(f"Lite3 URDF not found at {path} (set {LITE3_ENV_VAR})")
     return str(path)
 

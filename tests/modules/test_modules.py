@@ -114,7 +114,7 @@ def test_kl_matches_closed_form_and_torch():
 
 
 def test_cores_export_to_onnx(tmp_path):
-    onnx = pytest.importorskip("onnx")
+    import onnx
     enc = ContextEncoder(transition_dim(), Z, hidden=(16,))
     path = tmp_path / "enc.onnx"
     torch.onnx.export(enc, (torch.randn(1, 8, transition_dim()),), str(path),

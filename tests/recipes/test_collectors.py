@@ -56,7 +56,7 @@ def test_multiprocess_run_then_resume_with_the_same_counters(tmp_path):
 
 @pytest.mark.slow
 def test_ray_smoke_run_on_a_local_instance(tmp_path):
-    pytest.importorskip("ray")
+    import ray  # noqa: F401  (the ray extra: make test installs it; a missing one fails)
     run = _run(tmp_path, "ray", "--collector", "ray", "--num-workers", "1")
     assert run["frames"] == 480 and run["updates"] > 0  # transitions arrived and were learned from
     assert all(math.isfinite(v) for v in run["first_losses"].values())

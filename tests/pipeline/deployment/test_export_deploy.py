@@ -233,7 +233,7 @@ def test_deploy_cli_online_with_onset_writes_the_modules_record(exported, tmp_pa
 
 
 def test_the_same_onnx_policy_runs_in_both_engines_through_one_deploy_loop(exported):
-    pytest.importorskip("mujoco")
+    import mujoco  # noqa: F401  (the sim2sim extra)
     _, out = exported
     policy = loop.OnnxPolicy(str(out))
     runs = {}
@@ -250,7 +250,8 @@ def test_the_same_onnx_policy_runs_in_both_engines_through_one_deploy_loop(expor
 
 @pytest.mark.slow
 def test_sim2sim_writes_its_table_and_figure(exported, tmp_path):
-    pytest.importorskip("mujoco")
+    import mujoco  # noqa: F401  (the sim2sim extra)
+
     from pipeline import sim2sim
 
     _, out = exported

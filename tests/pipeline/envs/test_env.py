@@ -111,7 +111,7 @@ def test_env_benchmark_runs_and_writes_json(tmp_path):
 
 
 def test_env_benchmark_on_mujoco_times_it_against_pybullet(tmp_path):
-    pytest.importorskip("mujoco")
+    import mujoco  # noqa: F401  (the sim2sim extra)
     out = tmp_path / "bench.json"
     assert bench.main(["env", "--steps", "5", "--rounds", "2", "--num-envs", "1", "--engine", "mujoco",
                        "--json", str(out)]) == 0

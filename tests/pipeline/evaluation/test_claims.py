@@ -4,12 +4,10 @@ answer), and a claim whose methods are missing is left out."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
+import rliable  # noqa: F401  (a declared dependency: missing, it fails)
 
 from pipeline.evaluation import claims
 from pipeline.evaluation.reliable import reliable_stats
-
-pytest.importorskip("rliable")
 
 TASKS = ["HL_hip", "HL_knee", "HR_hip", "HR_knee"]
 CASES = {"one": {}, "two": {}}

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from rliable import metrics as rliable_metrics
 
 from pipeline.evaluation import reliable
-
-rliable_metrics = pytest.importorskip("rliable.metrics")
 
 
 def _scores(rng, runs=3, cells=8, shift=0.0, ties=False):

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 
+import imageio.v2 as imageio  # the sim2sim extra: make test installs it, so a missing one fails
 import pytest
 
 from pipeline import rollout
-
-imageio = pytest.importorskip("imageio.v2")
 
 
 def test_rollout_writes_a_video_of_one_frame_per_control_step(tmp_path):

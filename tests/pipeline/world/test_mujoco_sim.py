@@ -3,17 +3,16 @@ the same interface; a missing package is one line."""
 
 from __future__ import annotations
 
+import mujoco  # the sim2sim extra: make test installs it, so a missing one fails
 import numpy as np
 import pytest
 
 from pipeline.world import keys
 from pipeline.world.errors import BadInput
 from pipeline.world.faults import parse_faults
+from pipeline.world.mujoco_sim import MujocoSim, compile_robot
 from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import QuadrupedSim, SimConfig, make_sim
-
-mujoco = pytest.importorskip("mujoco")
-from pipeline.world.mujoco_sim import MujocoSim, compile_robot  # noqa: E402
 
 ROBOT = make_robot("a1")
 SHORT = SimConfig(settle_time=0.1)
