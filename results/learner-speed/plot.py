@@ -1,0 +1,74 @@
+"""Draws this folder's figures from its runs' small files (python results/learner-speed/plot.py).
+
+learning.png: the training reward per step of each run against frames (fp32 and bf16, seeds
+0 and 1), a 10-round moving mean. wall.png: where the loop's time went in the runs of
+`make train` before and after the change (results.json ``wall_s``)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RUNS = {"bf16-seed0": ("bf16, seed 0 (make train)", "C0", "-"), "bf16-seed1": ("bf16, seed 1", "C0", "--"),
+        "fp32-seed0": ("fp32, seed 0", "C3", "-"), "fp32-seed1": ("fp32, seed 1", "C3", "--"),
+        "before-make-train": ("before (fp32, earlier commit), seed 0", "0.5", ":")}
+
+
+def _curve(run: str):
+    path = os.path.join(HERE, "runs", run, "metrics.csv")
+    frames, reward = [], []
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            if row.get("train/reward_per_step"):
+                frames.append(float(row["frames"]))
+                reward.append(float(row["train/reward_per_step"]))
+    kernel = np.ones(10) / 10
+    return np.array(frames[9:]), np.convolve(reward, kernel, mode="valid")
+
+
+def learning() -> None:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for run, (label, color, style) in RUNS.items():
+        if os.path.isfile(os.path.join(HERE, "runs", run, "metrics.csv")):
+            x, y = _curve(run)
+            ax.plot(x / 1e3, y, color=color, linestyle=style, label=label)
+    ax.set_xlabel("environment frames (thousands, all robots)")
+    ax.set_ylabel("training reward per step (10-round mean)")
+    ax.set_title("Ref+MetaRL, quick preset, A1: bf16 against fp32")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "learning.png"), dpi=120)
+
+
+def wall() -> None:
+    parts = ("update", "collect", "adaptation_contexts", "adaptation_contexts_wait", "diagnose")
+    runs = {"before": "before-make-train", "after": "bf16-seed0"}
+    fig, ax = plt.subplots(figsize=(7, 3))
+    for i, (label, run) in enumerate(runs.items()):
+        with open(os.path.join(HERE, "runs", run, "results.json")) as f:
+            wall_s = json.load(f)["wall_s"]
+        left = 0.0
+        for j, part in enumerate(parts):
+            value = wall_s.get(part, 0.0)
+            ax.barh(i, value, left=left, color=f"C{j}", label=part if i == 0 else None)
+            left += value
+        ax.text(left + 10, i, f"loop {wall_s['train']:.0f} s", va="center", fontsize=8)
+    ax.set_yticks(range(len(runs)), list(runs))
+    ax.set_xlabel("seconds of the learner's time (results.json wall_s; the loop is 'train')")
+    ax.set_title("make train: where the learner's time went")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "wall.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    learning()
+    wall()
