@@ -62,9 +62,10 @@ def wall() -> None:
             left += value
         ax.text(left + 10, i, f"loop {wall_s['train']:.0f} s", va="center", fontsize=8)
     ax.set_yticks(range(len(runs)), list(runs))
+    ax.set_xlim(0, 1.9 * ax.get_xlim()[1])  # room on the right for the legend
     ax.set_xlabel("seconds of the learner's time (results.json wall_s; the loop is 'train')")
     ax.set_title("make train: where the learner's time went")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="center right")
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "wall.png"), dpi=120)
 
