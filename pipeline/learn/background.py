@@ -32,7 +32,10 @@ def can_ship(*objects) -> bool:
     return True
 
 
-def _one_thread() -> None:
+def _start() -> None:
+    from pipeline.learn.workers import exit_with_parent
+
+    exit_with_parent()  # a learner killed with kill -9 leaves no background process behind
     torch.set_num_threads(1)  # the learner and the collection worker keep the rest
 
 
@@ -45,7 +48,7 @@ class BackgroundJobs:
             raise ValueError(f"lag {lag} must be at least 1 round")
         self.job, self.lag = job, lag
         self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_one_thread)
+                                         initializer=_start)
         self._pending: deque = deque()
 
     def submit(self, round_: int, *args) -> None:

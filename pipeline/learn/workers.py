@@ -88,7 +88,7 @@ class RoundLatent(TensorDictModuleBase):
         return tensordict.set(keys.CURRICULUM_LEVEL, self.level.expand(n, 1).clone())
 
 
-def _die_with_parent() -> None:
+def exit_with_parent() -> None:
     """Linux: the kernel kills this worker when the learner dies, even by kill -9, so no
     orphan keeps a core busy. (Elsewhere the worker exits when its pipe closes.)"""
     if sys.platform.startswith("linux"):
@@ -99,7 +99,7 @@ def _worker_env(make_env, *, robot_offset: int, steps_per_round: int, die_with_p
     """Runs in the worker: one torch thread (the learner keeps the rest), and the round's
     context transform on top of the recipe's env."""
     if die_with_parent:
-        _die_with_parent()
+        exit_with_parent()
     torch.set_num_threads(1)
     env = make_env()
     env.append_transform(RoundContext(steps_per_round=steps_per_round, robot_offset=robot_offset))

@@ -74,10 +74,12 @@ def _cmdline(pid: int) -> str:
         return ""
 
 
-def _start_long_run(tmp_path):
+def _start_long_run(tmp_path, *extra: str, children: int = 2):
+    """A long smoke run with two collection workers; ``children``: the spawned processes to expect
+    (3 with eq. 17's contexts in the background process, the default)."""
     cmd = [sys.executable, str(RECIPE), "--preset", "smoke", "--collector", "multiprocess",
            "--num-workers", "2", "--total-frames", "400000", "--runs-dir", str(tmp_path),
-           "--run-name", "long"]
+           "--run-name", "long", *extra]
     # stderr to a file, not a pipe: a pipe's reader waits for every inheriting child to close it
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=open(tmp_path / "stderr.txt", "w"))
     checkpoint = tmp_path / "long" / "checkpoints" / "last.pt"
@@ -86,7 +88,7 @@ def _start_long_run(tmp_path):
         assert proc.poll() is None and time.time() < deadline, "the run ended or never checkpointed"
         time.sleep(0.5)
     workers = [p for p in _children(proc.pid) if "spawn_main" in _cmdline(p)]
-    assert len(workers) == 2, [_cmdline(p) for p in _children(proc.pid)]
+    assert len(workers) == children, [_cmdline(p) for p in _children(proc.pid)]
     return proc, workers, checkpoint
 
 
@@ -102,7 +104,8 @@ def _gone(pids, within: float) -> bool:
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_dead_worker_ends_the_run_with_one_line_and_a_fresh_checkpoint(tmp_path):
-    proc, workers, checkpoint = _start_long_run(tmp_path)
+    # the contexts in the learner: the only spawned children are the two collection workers
+    proc, workers, checkpoint = _start_long_run(tmp_path, "--adaptation-contexts-where", "learner")
     os.kill(workers[0], signal.SIGKILL)
     try:
         proc.wait(timeout=60)  # never a hang
@@ -120,7 +123,7 @@ def test_a_dead_worker_ends_the_run_with_one_line_and_a_fresh_checkpoint(tmp_pat
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_kill_9_of_the_recipe_leaves_no_worker_behind(tmp_path):
-    proc, workers, _ = _start_long_run(tmp_path)
+    proc, workers, _ = _start_long_run(tmp_path, children=3)  # the background process too
     proc.kill()
     proc.wait(timeout=10)
     assert _gone(workers, within=10)
