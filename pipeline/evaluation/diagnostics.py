@@ -108,11 +108,6 @@ def add_adaptation_contexts(store, collected: list | None) -> bool:
     return True
 
 
-def collect_adaptation_contexts(store, agent, spec, robot, tasks, per_task: int, seed: int) -> bool:
-    """``adaptation_contexts`` of ``agent`` added to ``store``, in this process."""
-    return add_adaptation_contexts(store, adaptation_contexts(agent, spec, robot, tasks, per_task, seed))
-
-
 def adaptation_contexts_job(agent_state: dict, config: dict, tasks, per_task: int, seed: int,
                             fault_kind=None) -> list | None:
     """``adaptation_contexts`` in another process (``pipeline.learn.background``): the agent is

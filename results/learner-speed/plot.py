@@ -1,37 +1,35 @@
 """Draws this folder's figures from its runs' small files (python results/learner-speed/plot.py).
 
 learning.png: the training reward per step of each run against frames (fp32 and bf16, seeds
-0 and 1), a 10-round moving mean. wall.png: where the loop's time went in the runs of
-`make train` before and after the change (results.json ``wall_s``)."""
+0 and 1), a 10-round trailing mean (Fig. 4's series and smoothing). wall.png: where the loop's
+time went in the runs of `make train` before and after the change (results.json ``wall_s``)."""
 
 from __future__ import annotations
 
-import csv
 import json
 import os
+import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(os.path.dirname(HERE)))  # the checkout's pipeline
+
+from pipeline.evaluation.figures.fig4_learning import reward_series  # noqa: E402
+from pipeline.evaluation.plots import moving_average  # noqa: E402
+
 RUNS = {"bf16-seed0": ("bf16, seed 0 (make train)", "C0", "-"), "bf16-seed1": ("bf16, seed 1", "C0", "--"),
         "fp32-seed0": ("fp32, seed 0", "C3", "-"), "fp32-seed1": ("fp32, seed 1", "C3", "--"),
         "before-make-train": ("before (fp32, earlier commit), seed 0", "0.5", ":")}
 
 
 def _curve(run: str):
-    path = os.path.join(HERE, "runs", run, "metrics.csv")
-    frames, reward = [], []
-    with open(path) as f:
-        for row in csv.DictReader(f):
-            if row.get("train/reward_per_step"):
-                frames.append(float(row["frames"]))
-                reward.append(float(row["train/reward_per_step"]))
-    kernel = np.ones(10) / 10
-    return np.array(frames[9:]), np.convolve(reward, kernel, mode="valid")
+    """(frames, the reward per step's 10-round trailing mean): Fig. 4's reading of metrics.csv."""
+    frames, reward = reward_series({"path": os.path.join(HERE, "runs", run)})
+    return frames, moving_average(reward, 10)
 
 
 def learning() -> None:
@@ -52,7 +50,7 @@ def wall() -> None:
     parts = ("update", "collect", "adaptation_contexts", "adaptation_contexts_wait", "diagnose")
     runs = {"before": "before-make-train", "after": "bf16-seed0"}
     fig, ax = plt.subplots(figsize=(7, 3))
-    for i, (label, run) in enumerate(runs.items()):
+    for i, run in enumerate(runs.values()):
         with open(os.path.join(HERE, "runs", run, "results.json")) as f:
             wall_s = json.load(f)["wall_s"]
         left = 0.0

@@ -17,7 +17,7 @@ from pipeline.evaluation.plots import moving_average  # noqa: E402
 FILE = "fig4_learning.png"
 
 
-def _reward_series(run: dict) -> tuple[np.ndarray, np.ndarray] | None:
+def reward_series(run: dict) -> tuple[np.ndarray, np.ndarray] | None:
     path = os.path.join(run["path"], "metrics.csv")
     if not os.path.isfile(path):
         return None
@@ -36,7 +36,7 @@ def plot_learning(runs: list[dict], path: str) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     methods = method_order(r["method"] for r in runs)
     for i, method in enumerate(methods):
-        series = [s for s in (_reward_series(r) for r in runs if r["method"] == method) if s is not None]
+        series = [s for s in (reward_series(r) for r in runs if r["method"] == method) if s is not None]
         if not series:
             continue
         steps = int(round(runs[0]["config"].get("episode_seconds", 10.0) / 0.02))
