@@ -2,6 +2,7 @@
 
     python -m pipeline.bench env [--robot a1] [--steps N] [--num-envs 1 4 8] [--engine mujoco] [--json FILE]
     python -m pipeline.bench update [--threads N] [--no-compile] [--settings-only] [--json FILE]
+    python -m pipeline.bench critics [--steps N] [--rounds N] [--json FILE]
     python -m pipeline.bench loop [--robot a1|lite3] [--rounds N] [--no-ray] [--json FILE]
     python -m pipeline.bench inference [--checkpoint FILE] [--networks quick|paper] [--json FILE]
 
@@ -12,8 +13,9 @@ and prints control steps/s for both and the ratio b/a (target: at least 0.85); w
 ``--engine mujoco`` on the MuJoCo engine, and the bare loop on MuJoCo against PyBullet.
 The two are interleaved over several rounds and the best round of each is kept,
 so a burst of load from other processes on this shared machine hurts neither.
-``update``, ``loop`` and ``inference`` are described in ``pipeline.benchmarks.update``,
-``pipeline.benchmarks.loop`` and ``pipeline.benchmarks.inference``.
+``update``, ``critics``, ``loop`` and ``inference`` are described in
+``pipeline.benchmarks.update``, ``pipeline.benchmarks.critics``, ``pipeline.benchmarks.loop`` and
+``pipeline.benchmarks.inference``.
 """
 
 from __future__ import annotations
@@ -55,6 +57,14 @@ def bench_update_cli(args) -> dict:
             print(f"  {label}: {result[f'{name}_ms']:.1f} ms ({result[f'{name}_vs_project']:.2f}x of eager "
                   f"with torch's default Adam{work}; first 3 calls {warm:.1f} s)", flush=True)
     return {**result, "quick_settings": settings}
+
+
+def bench_critics_cli(args) -> dict:
+    from pipeline.benchmarks.critics import bench_critics, report
+
+    result = bench_critics(steps=args.steps, rounds=args.rounds)
+    print(report(result))
+    return result
 
 
 def bench_loop_cli(args) -> dict:
@@ -102,6 +112,10 @@ def main(argv: list[str] | None = None) -> int:
                      help="only the quick preset's step in each setting (precision, passes, threads) "
                           "against the GEMM peak; not the Table II project-vs-plain comparison")
     upd.add_argument("--json", default=None, help="also write the figures to this file")
+    crit = sub.add_parser("critics", help="the quick preset's gradient step in each critic form")
+    crit.add_argument("--steps", type=int, default=10, help="gradient steps per round")
+    crit.add_argument("--rounds", type=int, default=5)
+    crit.add_argument("--json", default=None, help="also write the figures to this file")
     loop = sub.add_parser("loop", help="the quick preset's training loop with each collector")
     add_robot_args(loop)
     loop.add_argument("--rounds", type=int, default=30, help="collection rounds per collector")
@@ -123,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             result = bench_env(args, robot_from_args(args))
         elif args.what == "update":
             result = bench_update_cli(args)
+        elif args.what == "critics":
+            result = bench_critics_cli(args)
         elif args.what == "loop":
             result = bench_loop_cli(args)
         else:

@@ -279,7 +279,8 @@ def main(cfg: Config) -> dict:
         return DTController(policy, target_return=target, context=cfg.context)
 
     with timer("evaluate"):
-        results = evaluate(None, robot, splits=task_splits(cfg.experiment), env_config=spec.eval_env_config(),
+        results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
+                           env_config=spec.eval_env_config(),
                            seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
                            residual_bound=cfg.residual_bound, controller=controller)
     results.update({"run": name, "updates": updates, "target_return": target, "frames": 0,

@@ -224,7 +224,8 @@ def main(cfg: Config) -> dict:
     spec = RunSpec(config)
     eval_config = spec.eval_env_config()
     with timer("evaluate"):
-        results = evaluate(None, robot, splits=task_splits(cfg.experiment), env_config=eval_config,
+        results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
+                           env_config=eval_config,
                            seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
                            residual_bound=cfg.residual_bound,
                            controller=lambda legs: make_controller(config, learner, eval_config.target_vel))

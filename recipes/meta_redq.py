@@ -24,7 +24,7 @@ from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
 class Config(MetaSACConfig):
     recipe: str = "meta_redq"
     method: str = "Ref+MetaREDQ"
-    loss: str = "meta_redq"  # pipeline.learn.meta_sac._EnsembleSACLoss inside MetaSACLoss
+    critic: str = "ensemble_v"  # pipeline.learn.meta_sac._EnsembleSACLoss inside MetaSACLoss, with V
     num_critics: int = 10  # REDQ's ensemble
     critic_subset: int = 2  # REDQ's in-target minimisation set
 

@@ -106,13 +106,19 @@ class Config(TrainConfig):
     num_robots: int = ranged(4, POSITIVE)
     """Robots with ``task_sampling random`` (per_robot uses one per task)."""
     loss: str = "meta_sac"
-    """meta_sac (eqs. 2-7 on TorchRL's SACLoss), meta_redq (the same with REDQ's critic
-    ensemble, ``num_critics`` and ``critic_subset``) or redq (TorchRL's REDQLoss; no context)."""
+    """meta_sac (eqs. 2-7 on TorchRL's SACLoss, in the critic form ``critic`` names) or redq
+    (TorchRL's REDQLoss; no context)."""
+    critic: str = "twin_v"
+    """The meta_sac loss's critic form (pipeline/learn/critic_forms.py): twin_v (the paper's: twin
+    Q, a value net V and its target net), twin (SAC v2: twin Q and their target nets, no V),
+    ensemble_v (num_critics Q nets, a random critic_subset of them in V's target, the actor on
+    their mean) or ensemble (REDQ's: the same with no V, the subset in the Q target)."""
     num_critics: int = ranged(2, POSITIVE)
-    """Q nets of the meta_redq and redq losses (REDQ's ensemble: 10 in its paper and in redq.py and
-    meta_redq.py); meta_sac always uses the twin 2 and ignores it."""
+    """Q nets of the ensemble critic forms and of the redq loss (REDQ's ensemble: 10 in its paper and
+    in redq.py and meta_redq.py); the twin forms always have 2 and ignore it."""
     critic_subset: int = ranged(2, POSITIVE)
-    """meta_redq and redq: how many of the Q nets, drawn afresh each step, give the target minimum."""
+    """The ensemble forms and redq: how many of the Q nets, drawn afresh each step, give the
+    target's minimum."""
     terrain: str = "flat"
     """flat or rough (a heightfield, ``SimConfig.rough_amplitude`` peak to peak) for training
     and evaluation."""
@@ -467,7 +473,8 @@ def main(cfg: Config) -> dict:
 
     # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method.
     agent.eval()
-    results = evaluate(agent, robot, splits=splits, env_config=spec.eval_env_config(),
+    results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                       env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
     if cfg.use_context:
         with timer("diagnose"):

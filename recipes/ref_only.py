@@ -61,8 +61,9 @@ def main(cfg: Config) -> dict:
     name = run_name(cfg, robot.name)
     run_dir = open_run_dir(cfg, name, checkpoints=False)
     start = time.perf_counter()
-    env_config = RunSpec(dataclasses.asdict(cfg)).eval_env_config()
-    results = evaluate(None, robot, splits=splits, env_config=env_config)
+    spec = RunSpec(dataclasses.asdict(cfg))
+    results = evaluate(None, robot, splits=splits, validation=spec.validation(),
+                       env_config=spec.eval_env_config())
     results.update({"run": name, "frames": 0, "updates": 0,
                     "wall_s": {"evaluate": round(time.perf_counter() - start, 1)}})
     finish_run(results, run_dir, robot.name, name)

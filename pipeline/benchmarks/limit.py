@@ -87,16 +87,21 @@ def quick_batch(*, tasks: int = 4, batch: int = 128, context: int = 64, recogniz
     return td, r(tasks, context, transition_dim()), legs, extra
 
 
-def make_step(setting: Setting, config: AgentConfig = QUICK, seed: int = 0):
-    """The recipe's step (fused Adam, quick networks, the encoder trained by eq. 17) in ``setting``."""
+def make_step(setting: Setting, config: AgentConfig = QUICK, seed: int = 0, *, use_context: bool = True,
+              **critic):
+    """The recipe's step (fused Adam, quick networks, the encoder trained by eq. 17) in ``setting``;
+    ``critic``: the loss's critic form (``critic``, ``num_qvalue_nets``, ``sub_sample_len``);
+    without the context (Ref+PartSAC) there is no encoder pass, no recognizer and no eq. (17)."""
     torch.manual_seed(seed)
     agent = Agent(config)
     loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
                        recognizer=agent.recognizer, kl_weight=0.01, alpha_init=1e-3,
-                       recognizer_trains_encoder=True, reuse_passes=setting.reuse_passes)
+                       recognizer_trains_encoder=True, reuse_passes=setting.reuse_passes,
+                       use_context=use_context, **critic)
     optimizer = make_optimizer(loss, agent.actor, lr=3e-4, actor_lr=1e-4, adam="fused")
     step = make_update_step(loss, optimizer, loss.target_updater(5e-3), precision=setting.precision)
     td, context, legs, extra = quick_batch()
+    extra = extra if use_context else {}
     return lambda: step(td, context, legs, **extra)
 
 

@@ -153,9 +153,9 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
     sides = {"plain": plain_step, "project": project_step("default", False),
              "project_fused_adam": project_step("fused", False),
              # Ref+MetaREDQ's step (recipes/meta_redq.py): 10 critics, V's target over a random 2.
-             "project_meta_redq": project_step("default", False, num_qvalue_nets=10, sub_sample_len=2),
+             "project_meta_redq": project_step("default", False, critic="ensemble_v", num_qvalue_nets=10),
              # The same with the ten Q nets in one vmapped call (TorchRL's functional ensemble).
-             "project_meta_redq_vmap": project_step("default", False, num_qvalue_nets=10, sub_sample_len=2,
+             "project_meta_redq_vmap": project_step("default", False, critic="ensemble_v", num_qvalue_nets=10,
                                                     vmap_critics=True)}
     if compile:
         sides["project_compiled"] = project_step("fused", True)

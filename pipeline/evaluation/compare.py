@@ -15,11 +15,12 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from pipeline.evaluation.evaluate import BASELINE
+from pipeline.evaluation.evaluate import BASELINE, evaluated_splits
 from pipeline.evaluation.fairness import describe_mixed
 from pipeline.evaluation.figures import FIGURES, Comparison
 from pipeline.evaluation.methods import method_order
 from pipeline.evaluation.records import ROOT, project_relative
+from pipeline.learn.tasks import VALIDATION
 from pipeline.world.errors import BadInput
 
 
@@ -121,7 +122,7 @@ def summary_markdown(result: dict) -> str:
     """The headline table: per method, its runs and evaluation seeds per cell, and per split
     the mean over cells of each cell's median, in brackets the lowest and highest single-run
     mean (seed spread); then MELV by the stuck joint's type over all tasks."""
-    splits = [s for s in ("train", "test") if any(s in v for v in result["summary"].values())]
+    splits = [s for s in evaluated_splits(result) if any(s in v for v in result["summary"].values())]
     head = " | ".join(f"{s} {m}" for s in splits for m in ("MELV", "MERP"))
     lines = [f"| method | runs | eval seeds | {head} |", "|---|---|---|" + "---|" * (2 * len(splits))]
     order = method_order(result["summary"])
@@ -145,14 +146,21 @@ def summary_markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict]:
-    splits, cases = {}, {}
+def _splits_and_cases(runs: list[dict]) -> tuple[dict, dict, dict | None]:
+    """Fig. 3's splits and cases over the runs, and their validation split (None when no run has
+    one: runs from before it report none, and a comparison mixing both reports it for those that do)."""
+    splits, cases, validation = {}, {}, None
     for run in runs:
         for split, tasks in run["results"]["splits"].items():
             splits.setdefault(split, [])
             splits[split] += [t for t in tasks if t not in splits[split]]
         cases.update(run["results"]["cases"])
-    return splits, cases
+        if VALIDATION in run["results"]:
+            validation = validation or {"tasks": [], "cases": {}}
+            own = run["results"][VALIDATION]
+            validation["tasks"] += [t for t in own["tasks"] if t not in validation["tasks"]]
+            validation["cases"].update(own["cases"])
+    return splits, cases, validation
 
 
 def run_name(recipe: str, preset: str, seed: int) -> str:
@@ -242,8 +250,10 @@ def compare(run_dirs: list[str], out: str, *, inference_calls: int = 300,
     mixed = check_one_setting(runs, tuple(allow_mixed))
     result = aggregate(runs)
     result["mixed_settings"] = mixed
-    splits, cases = _splits_and_cases(runs)
+    splits, cases, validation = _splits_and_cases(runs)
     result.update({"splits": splits, "cases": cases, "run_dirs": [project_relative(d) for d in run_dirs]})
+    if validation is not None:
+        result[VALIDATION] = validation
     result["inference"] = inference_table(runs, calls=inference_calls)
     result["reliable"] = reliable_stats(result)
     result["claims"] = [c for split in splits for c in judge_claims(result, split)]

@@ -15,6 +15,7 @@ from tqdm import tqdm
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.evaluation.plots import plot_confusion, plot_fig3
 from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.tasks import VALIDATION
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import CASES, case_fault, task_joints, task_leg
@@ -26,8 +27,11 @@ BASELINE = "Ref-Only"
 def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: EnvConfig,
              seeds=(0, 1, 2), adapt_steps: int = 50, cases=tuple(CASES), method: str = "Ref+MetaRL",
              use_context: bool = True, residual: str = "joint",
-             residual_bound: float = DEFAULT_RESIDUAL_BOUND, controller=None) -> dict:
-    """Ref-Only and the learned ``method`` on every task of ``splits`` at each case.
+             residual_bound: float = DEFAULT_RESIDUAL_BOUND, controller=None,
+             validation: dict | None = None) -> dict:
+    """Ref-Only and the learned ``method`` on every task of ``splits`` at each case, and on the
+    ``validation`` split (``pipeline.learn.tasks.validation_split``: its tasks at its own cases;
+    records of split ``validation``, in the same episode sets) when given.
 
     The learned policy runs with Algorithm 2 when ``use_context``, else with z = 0 and
     reference leg FL (the SAC baselines); ``residual`` names the action's meaning.
@@ -38,7 +42,11 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     if agent is None and controller is None:
         method, seeds = BASELINE, ()
     jobs = [(split, joint, case) for split, joints in splits.items() for joint in joints for case in cases]
-    faults = [case_fault(task_joints(task), case) for _, task, case in jobs]
+    case_angles = {c: CASES[c] for c in cases}
+    if validation is not None:
+        jobs += [(VALIDATION, task, case) for task in validation["tasks"] for case in validation["cases"]]
+        case_angles.update(validation["cases"])
+    faults = [case_fault(task_joints(task), case, case_angles) for _, task, case in jobs]
     true_legs = [task_leg(task) for _, task, _ in jobs]
     runs: dict[tuple, dict[str, list]] = {}
     # One batched episode set per seed (and one of Ref-Only): the bar counts their control steps.
@@ -48,7 +56,7 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     for job, (_, m) in zip(jobs, ref):
         runs[(*job, BASELINE)] = {"MELV": [m["MELV"]], "MERP": [m["MERP"]], "fell": [m["fell"]]}
     confusion = np.zeros((len(LEGS), len(LEGS)), dtype=int)
-    per_split_hits: dict[str, list[bool]] = {s: [] for s in splits}
+    per_split_hits: dict[str, list[bool]] = {s: [] for s in dict.fromkeys(job[0] for job in jobs)}
     for seed in seeds:
         policy = (controller(true_legs) if controller is not None else
                   Adaptive(agent, adapt_steps=adapt_steps, true_legs=true_legs, use_context=use_context))
@@ -76,7 +84,7 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
             "MELV_all": rec["MELV"], "MERP_all": rec["MERP"], "falls": int(np.sum(rec["fell"])),
         })
     summary = {}
-    for split in splits:
+    for split in per_split_hits:  # the splits, validation last
         for name in dict.fromkeys((BASELINE, method)):
             sel = [r for r in records if r["split"] == split and r["method"] == name]
             summary[f"{split}/{name}"] = {"MELV": float(np.mean([r["MELV"] for r in sel])),
@@ -88,9 +96,25 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
         "accuracy": float(np.mean(hits)) if hits else None,
         "accuracy_by_split": {s: (float(np.mean(v)) if v else None) for s, v in per_split_hits.items()},
     }
-    return {"method": method, "records": records, "summary": summary, "recognizer": recognizer,
-            "seeds": list(seeds), "adapt_steps": adapt_steps,
-            "cases": {c: CASES[c] for c in cases}, "splits": {k: list(v) for k, v in splits.items()}}
+    out = {"method": method, "records": records, "summary": summary, "recognizer": recognizer,
+           "seeds": list(seeds), "adapt_steps": adapt_steps,
+           "cases": {c: CASES[c] for c in cases}, "splits": {k: list(v) for k, v in splits.items()}}
+    if validation is not None:  # apart from "splits"/"cases", which stay Fig. 3's (its figures read them)
+        out[VALIDATION] = {"tasks": list(validation["tasks"]), "cases": dict(validation["cases"])}
+    return out
+
+
+def evaluated_splits(results: dict) -> list[str]:
+    """The splits a run or a comparison reports: Fig. 3's (``splits``), then validation if it has one."""
+    return [*results["splits"], *([VALIDATION] if VALIDATION in results else [])]
+
+
+def split_cells(results: dict, split: str) -> list[tuple[str, str]]:
+    """A split's (task, case) cells in a fixed order: its tasks at Fig. 3's cases, the validation
+    split's tasks at its own cases."""
+    if split == VALIDATION:
+        return [(t, c) for t in results[VALIDATION]["tasks"] for c in results[VALIDATION]["cases"]]
+    return [(t, c) for t in results["splits"][split] for c in results["cases"]]
 
 
 def relative_gain(results: dict, split: str = "test") -> dict[str, float]:
@@ -118,9 +142,11 @@ def format_table(results: dict, run_dir: str | None = None) -> str:
     """The console's short table: MELV per task and case for each method (one row per task), the
     split means of MELV and MERP, the gain over Ref-Only, the recognizer, and where the run is."""
     methods = list(dict.fromkeys([BASELINE, results.get("method", BASELINE)]))
-    cases = list(dict.fromkeys(r["case"] for r in results["records"]))
-    cell = {(r["split"], r["task"], r["case"], r["method"]): r["MELV"] for r in results["records"]}
-    tasks = list(dict.fromkeys((r["split"], r["task"]) for r in results["records"]))
+    # Cells of Fig. 3's splits; the validation split shows its means below, not its cells.
+    shown = [r for r in results["records"] if r["split"] in results["splits"]]
+    cases = list(dict.fromkeys(r["case"] for r in shown))
+    cell = {(r["split"], r["task"], r["case"], r["method"]): r["MELV"] for r in shown}
+    tasks = list(dict.fromkeys((r["split"], r["task"]) for r in shown))
     seeds = max((r["seeds"] for r in results["records"] if r["method"] != BASELINE), default=1)
     lines = []
     if len(tasks) <= MAX_CELL_ROWS:

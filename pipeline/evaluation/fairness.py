@@ -5,8 +5,9 @@ a variant recipe declares (``part_sac.py``'s ``use_context``), or, for two recip
 own bills of materials (meta_sac.py and grbal.py), a field of either one's own config. The
 fields every recipe shares (``RunConfig``/``TrainConfig``: evaluation, threads, robot, ...)
 and the rest of a family's fields (collector, optimizer, budget) must match, and so must the
-commit the runs were made at. ``--allow-mixed FIELD`` overrules one field, and the summary
-says so.
+commit the runs were made at. The critic form (``METHOD_FIELDS``) makes a method too, under
+its own label: two runs with different labels may differ in it, two of one label may not.
+``--allow-mixed FIELD`` overrules one field, and the summary says so.
 """
 
 from __future__ import annotations
@@ -23,6 +24,10 @@ PER_RUN = frozenset({"seed", "run_name", "runs_dir", "resume", "logger", "recipe
 COMMIT = "commit"
 """The pseudo-field of the commit a run was made at (``results.json``)."""
 SHARED = frozenset(f.name for f in dataclasses.fields(TrainConfig))
+METHOD_FIELDS = frozenset({"critic", "num_critics", "critic_subset"})
+"""Fields of a recipe that make a method of their own (the critic study's arms: ``--critic twin
+--method "Ref+MetaRL [twin]"``): allowed to differ between two method labels, never within one,
+so runs of different critics are never pooled under one name."""
 
 
 def _own_fields(cls: type) -> set[str]:
@@ -50,6 +55,10 @@ def _where(cls: type | None) -> tuple[str, str] | None:
     return None if cls is None else (inspect.getfile(cls), cls.__qualname__)
 
 
+def _label(run: dict) -> str:
+    return run.get("method") or run["config"].get("method", "")
+
+
 def _setting(run: dict) -> dict:
     values = {k: v for k, v in run["config"].items() if k not in PER_RUN}
     values[COMMIT] = run["results"].get(COMMIT)
@@ -69,6 +78,9 @@ def mixed_fields(runs: list[dict]) -> dict[str, dict[str, object]]:
             # What the two methods explain: their variants' fields, and with two bills of
             # materials each one's own fields (the shared ones aside).
             explained = var_i | var_j
+            # One label, one critic (even where a variant declares it); two labels, two methods.
+            explained = (explained | METHOD_FIELDS if _label(runs[i]) != _label(runs[j])
+                         else explained - METHOD_FIELDS)
             if _where(root_i) != _where(root_j):
                 roots = [root for root in (root_i, root_j) if root is not None]
                 explained |= {n for root in roots for n in _own_fields(root)} - SHARED

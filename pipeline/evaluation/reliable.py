@@ -30,6 +30,8 @@ import zlib
 
 import numpy as np
 
+from pipeline.evaluation.evaluate import evaluated_splits, split_cells
+
 PAPER_PAIRS: tuple[tuple[str, str, str], ...] = (
     ("Ref+MetaRL", "Ref+FullSAC", "MetaRL above FullSAC"),
     ("Ref+FullSAC", "Ref+PartSAC", "FullSAC above PartSAC"),
@@ -68,7 +70,7 @@ TAUS = np.linspace(0.0, 1.0, 41)
 def score_matrices(result: dict, split: str, metric: str = "MELV") -> dict[str, np.ndarray]:
     """Per method, its [runs, cells] scores on ``split`` (cells: the split's tasks x cases, in
     a fixed order; runs: those with a value in every cell)."""
-    cells = [(task, case) for task in result["splits"][split] for case in result["cases"]]
+    cells = split_cells(result, split)
     out = {}
     for method in result["methods"]:
         by_run: dict[str, dict] = {}
@@ -189,7 +191,7 @@ def performance_profiles(scores: dict[str, np.ndarray], *, reps: int = 2000, see
 def reliable_stats(result: dict, *, metric: str = "MELV", reps: int = 2000, seed: int = 0) -> dict:
     """Everything above, per split: what ``pipeline.compare`` writes to ``reliable.json``."""
     out = {"metric": metric, "reps": reps, "seed": seed, "taus": [float(t) for t in TAUS], "splits": {}}
-    for split in result["splits"]:
+    for split in evaluated_splits(result):
         scores = score_matrices(result, split, metric)
         out["splits"][split] = {"aggregates": interval_estimates(scores, reps=reps, seed=seed),
                                 "improvement": improvement(scores, reps=reps, seed=seed),

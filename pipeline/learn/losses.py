@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import torch
 
+from pipeline.learn.critic_forms import critic_nets
 from pipeline.learn.meta_sac import MetaSACLoss
 from pipeline.learn.redq import REDQAgentLoss
 
@@ -21,10 +22,11 @@ def _common(cfg, agent) -> dict:
 
 
 def _meta_sac(cfg, agent) -> torch.nn.Module:
+    nets, subset = critic_nets(cfg.critic, cfg.num_critics, cfg.critic_subset)
     return MetaSACLoss(value=agent.value, encoder=agent.encoder, recognizer=agent.recognizer,
                        kl_weight=cfg.kl_weight, recognizer_trains_encoder=cfg.recognizer_trains_encoder,
-                       use_context=cfg.use_context, loss_reductions=cfg.loss_reductions,
-                       **_common(cfg, agent))
+                       use_context=cfg.use_context, critic=cfg.critic, num_qvalue_nets=nets,
+                       sub_sample_len=subset, loss_reductions=cfg.loss_reductions, **_common(cfg, agent))
 
 
 def _redq(cfg, agent) -> torch.nn.Module:
@@ -32,17 +34,8 @@ def _redq(cfg, agent) -> torch.nn.Module:
                          sub_sample_len=cfg.critic_subset, **_common(cfg, agent))
 
 
-def _meta_redq(cfg, agent) -> torch.nn.Module:
-    return MetaSACLoss(value=agent.value, encoder=agent.encoder, recognizer=agent.recognizer,
-                       kl_weight=cfg.kl_weight, recognizer_trains_encoder=cfg.recognizer_trains_encoder,
-                       use_context=cfg.use_context, num_qvalue_nets=cfg.num_critics,
-                       sub_sample_len=cfg.critic_subset, loss_reductions=cfg.loss_reductions,
-                       **_common(cfg, agent))
-
-
 LOSSES: dict[str, Callable] = {
     "meta_sac": _meta_sac,
-    "meta_redq": _meta_redq,
     "redq": _redq,
 }
 """Loss name -> builder ``(recipe config, agent) -> loss module``."""

@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.checkpoint import load_checkpoint
-from pipeline.learn.tasks import task_splits
+from pipeline.learn.tasks import task_splits, validation_split
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.robots import make_robot
@@ -26,6 +26,10 @@ class RunSpec:
 
     def splits(self) -> dict[str, tuple[str, ...]]:
         return task_splits(self.config["experiment"])
+
+    def validation(self) -> dict | None:
+        """The validation split the run's evaluation reports (``tasks.validation_split``)."""
+        return validation_split(self.config["experiment"])
 
     @property
     def adapt_steps(self) -> int:

@@ -7,7 +7,7 @@ which each need them.
 from __future__ import annotations
 
 from pipeline.world.errors import ConfigError
-from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN, combo_splits
+from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN, VALIDATION_CASES, combo_splits
 
 TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
 """forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
@@ -24,6 +24,20 @@ def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:
     if experiment in TASK_SETS and experiment.startswith("stuck"):
         return combo_splits(int(experiment[len("stuck"):]))
     raise ConfigError(f"unknown experiment {experiment!r}; valid choices: {', '.join(TASK_SETS)}")
+
+
+VALIDATION = "validation"
+"""The validation split's name in results (records, summaries, comparisons)."""
+
+
+def validation_split(experiment: str) -> dict | None:
+    """The experiment's validation split, what settings are chosen on: ``{"tasks", "cases"}``. For
+    forward, the training joints at ``VALIDATION_CASES`` (angles Fig. 3's cases do not use); None
+    for the experiments without one."""
+    task_splits(experiment)  # an unknown experiment fails here, as everywhere
+    if experiment == "forward":
+        return {"tasks": list(FORWARD_TRAIN), "cases": {k: dict(v) for k, v in VALIDATION_CASES.items()}}
+    return None
 
 
 def training_tasks(experiment: str, train_tasks: str) -> list[str]:

@@ -113,6 +113,7 @@ def validate_config(cfg) -> None:
     from modules.context_encoder import ENCODER_INPUTS
     from pipeline.envs.stack import RESIDUALS
     from pipeline.learn.collection import COLLECTORS
+    from pipeline.learn.critic_forms import CRITIC_FORMS
     from pipeline.learn.losses import LOSSES
     from pipeline.learn.meta_sac import LOSS_REDUCTIONS
     from pipeline.learn.precision import PRECISIONS
@@ -128,13 +129,16 @@ def validate_config(cfg) -> None:
                         "encoder_inputs": ENCODER_INPUTS, "loss_reductions": LOSS_REDUCTIONS,
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS,
                         "latent_draw": LATENT_DRAWS, "context_phases": CONTEXT_PHASES,
-                        "precision": PRECISIONS, "thread_schedule": THREAD_SCHEDULES,
+                        "precision": PRECISIONS, "critic": tuple(CRITIC_FORMS),
+                        "thread_schedule": THREAD_SCHEDULES,
                         "adaptation_contexts_where": ("learner", "background")})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)
     if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
         raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
-    if getattr(cfg, "loss", None) in ("meta_redq", "redq") and cfg.critic_subset > cfg.num_critics:
+    form = CRITIC_FORMS.get(getattr(cfg, "critic", None))
+    ensemble = getattr(cfg, "loss", None) == "redq" or (form is not None and form.ensemble)
+    if ensemble and cfg.critic_subset > cfg.num_critics:
         raise ConfigError(f"critic-subset {cfg.critic_subset} is more than num-critics {cfg.num_critics}; "
                           "valid: critic-subset <= num-critics")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from pipeline.evaluation.evaluate import eval_metrics
 from tests.conftest import MICRO, run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,17 +47,25 @@ def test_smoke_run_writes_results_plots_and_checkpoint(smoke_run):
         assert (run / name).is_file(), name
     results = json.loads((run / "results.json").read_text())
     records = results["records"]
-    # every train and test task, both cases, both methods
-    assert len(records) == 8 * 2 * 2
+    # every train and test task at both of Fig. 3's cases, the training tasks at both validation
+    # cases, both methods
+    assert len(records) == (8 * 2 + 4 * 2) * 2
     assert {r["method"] for r in records} == {"Ref-Only", "Ref+MetaRL"}
-    assert {r["split"] for r in records} == {"train", "test"}
+    assert {r["split"] for r in records} == {"train", "test", "validation"}
+    validation = [r for r in records if r["split"] == "validation"]
+    assert {(r["task"], r["case"]) for r in validation} == {
+        (t, c) for t in ("FL_hip", "FL_knee", "FR_hip", "FR_knee") for c in ("val_a", "val_b")}
+    assert results["validation"]["cases"].keys() == {"val_a", "val_b"}
+    assert results["cases"].keys() == {"one", "two"}  # Fig. 3's, which its figures read
+    assert {"validation/Ref-Only", "validation/Ref+MetaRL"} <= results["summary"].keys()
     assert all(0.0 <= r["MELV"] <= 1.0 and 0.0 <= r["MERP"] <= 1.0 for r in records)
     confusion = results["recognizer"]["confusion"]
-    assert sum(map(sum, confusion)) == 16  # one adaptation per Ref+MetaRL episode
+    assert sum(map(sum, confusion)) == 24  # one adaptation per Ref+MetaRL episode
     assert smoke_run["frames"] == 160 and smoke_run["updates"] == 4  # (160 - 40 warm-up) / 80 x 2 + 2
     header = (run / "metrics.csv").read_text().splitlines()[0].split(",")
     for name in ("train/loss_qvalue", "train/loss_actor", "task/FL_hip/MELV", "time/collect_s"):
         assert name in header
+    assert "eval/validation/Ref+MetaRL/MELV" in eval_metrics(results)  # logged (wandb) with the others
 
 
 def test_normalized_delta_inputs_are_fitted_from_the_warm_up_data_once(micro_runs, monkeypatch):
@@ -306,3 +315,21 @@ def test_training_with_onset_in_part_of_the_episodes_runs_and_records_it(tmp_pat
     assert drawn and all(0.2 <= o < 1.5 for o in drawn) and None in onsets  # some from the start
     config = json.loads((Path(run["run_dir"]) / "config.json").read_text())
     assert config["onset_fraction"] == 0.5 and config["onset_range"] == [0.2, 1.5]
+
+
+@pytest.mark.parametrize("critic", ["twin", "ensemble_v", "ensemble"])
+def test_each_critic_form_trains_and_its_checkpoint_loads_as_a_policy(tmp_path, critic):
+    """The default form (twin_v) is the micro run above; the others, with 4 Q nets for an ensemble."""
+    from pipeline.evaluation.policies import load_policy, untrained_policy
+    from pipeline.learn.checkpoint import CHECKPOINT_FORMAT
+
+    out = _micro(tmp_path, critic, "--critic", critic, "--num-critics", "4", "--critic-subset", "2")
+    results = json.loads((Path(out["run_dir"]) / "results.json").read_text())
+    assert out["updates"] == 4 and "loss_qvalue" in out["first_losses"]
+    assert ("loss_value" in out["first_losses"]) == critic.endswith("_v")
+    assert "validation/Ref+MetaRL" in results["summary"]
+    policy = load_policy(str(Path(out["run_dir"]) / "checkpoints" / "last.pt"))
+    assert policy.spec.config["critic"] == critic
+    fresh = untrained_policy(policy.spec.config, CHECKPOINT_FORMAT)
+    trained = dict(policy.agent.actor.named_parameters())
+    assert any(not torch.equal(trained[n], p) for n, p in fresh.agent.actor.named_parameters())

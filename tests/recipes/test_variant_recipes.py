@@ -97,15 +97,16 @@ def test_variants_differ_in_what_they_claim():
     redq_train, redq_noref, meta_redq = (configs[n] for n in ("redq_train_tasks", "redq_noref", "meta_redq"))
     assert redq_train["train_tasks"] == "train" and redq_train["loss"] == "redq"
     assert redq_noref["residual"] == "standing" and redq_noref["train_tasks"] == "all"
-    assert meta_redq["loss"] == "meta_redq" and meta_redq["use_context"]
+    assert meta_redq["loss"] == "meta_sac" and meta_redq["critic"] == "ensemble_v"
+    assert meta_redq["use_context"]
     assert meta_redq["train_tasks"] == "train"
     assert (meta_redq["num_critics"], meta_redq["critic_subset"]) == (10, 2)
     base = dataclasses.asdict(meta.parse(["--preset", "smoke"]))
     for name, config in configs.items():  # each variant is meta-SAC but for what it claims
         changed = {k for k in base if config[k] != base[k]} - {"recipe", "method"}
         assert changed, name
-        assert changed <= {"train_tasks", "use_context", "loss", "residual", "num_critics", "critic_subset",
-                           "task_sampling", "residual_bound"}, (name, changed)
+        assert changed <= {"train_tasks", "use_context", "loss", "critic", "residual", "num_critics",
+                           "critic_subset", "task_sampling", "residual_bound"}, (name, changed)
 
 
 def test_a_method_without_selection_module_predicts_and_draws_no_recognizer(micro):
@@ -226,6 +227,15 @@ def test_compare_builds_json_and_every_plot(micro, tmp_path, monkeypatch):
     run = json.loads((Path(micro["part_sac"]["run_dir"]) / "results.json").read_text())
     assert part["MELV_mean_of_medians"] == pytest.approx(run["summary"]["test/Ref+PartSAC"]["MELV"])
     assert result["missing"] == {} and set(result["inference"]) == set(result["methods"])
+    # The validation split: its own column in the table and in the intervals, its cells apart.
+    assert "validation MELV" in summary.splitlines()[0]
+    valid = result["summary"]["Ref+PartSAC"]["validation"]
+    assert valid["cells"] == 8 and f"{valid['MELV_mean_of_medians']:.3f}" in summary
+    assert result["validation"]["cases"].keys() == {"val_a", "val_b"}
+    stats = result["reliable"]["splits"]
+    assert set(stats) == {"train", "test", "validation"}
+    assert "Ref+PartSAC" in stats["validation"]["aggregates"]
+    assert "validation IQM" in (tmp_path / "cmp" / "reliable.md").read_text()
 
 
 def test_compare_reports_a_method_missing_a_task(micro, tmp_path, capsys):

@@ -12,7 +12,8 @@ FILE = "fig3_bars.png"
 
 def draw(comparison, out_dir: str) -> str:
     result = comparison.result
-    plot_fig3({"records": result["records"], "cases": result["cases"], "splits": result["splits"]},
+    records = [r for r in result["records"] if r["split"] in result["splits"]]  # Fig. 3's cells only
+    plot_fig3({"records": records, "cases": result["cases"], "splits": result["splits"]},
               os.path.join(out_dir, FILE), "Methods over training seeds: median, min-max bars",
               methods=method_order(result["methods"]))
     return FILE

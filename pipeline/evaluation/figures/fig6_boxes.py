@@ -52,5 +52,7 @@ def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
 
 
 def draw(comparison, out_dir: str) -> str:
-    plot_boxes(comparison.result["records"], comparison.result["splits"], os.path.join(out_dir, FILE))
+    # Fig. 3's cells only: the validation split's are the training joints at other angles.
+    records = [r for r in comparison.result["records"] if r["split"] in comparison.result["splits"]]
+    plot_boxes(records, comparison.result["splits"], os.path.join(out_dir, FILE))
     return FILE

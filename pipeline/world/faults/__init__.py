@@ -25,6 +25,7 @@ from pipeline.world.faults.tasks import (
     FORWARD_TASKS,
     FORWARD_TEST,
     FORWARD_TRAIN,
+    VALIDATION_CASES,
     case_fault,
     combo_splits,
     joint_kind,
@@ -40,7 +41,8 @@ from pipeline.world.faults.tasks import (
     uninjured_reference_leg,
 )
 
-__all__ = ["CASES", "COMBO_SEED", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS",
+__all__ = ["CASES", "VALIDATION_CASES",
+           "COMBO_SEED", "CURRICULUM", "DIAGONAL_TASKS", "FAULT_KINDS", "FORWARD_TASKS",
            "FORWARD_TEST",
            "FORWARD_TRAIN", "MAX_STUCK", "NUM_LEVELS", "STUCK", "Actuation", "Fault", "FaultError",
            "FaultKind", "case_fault", "check_joint", "combo_splits", "check_stuck_only", "curriculum_range",

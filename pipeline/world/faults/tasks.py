@@ -29,6 +29,16 @@ CASES = {
     "two": {"ab": 0.1, "hip": -1.2, "knee": 2.1},
 }
 
+# The forward experiment's validation cases: its training joints at angles that neither Fig. 3's
+# cases nor Table IV's level 0 (case one's angles) hold, between Fig. 3's and inside the training
+# range (hips -0.75 and -1.05 from level 2, knee 1.95 from level 2, 2.25 at level 4), so settings
+# are chosen on the training joints at angles no evaluation uses, never on the test legs or Fig. 3's
+# cells. (The ab angles do not act: the forward tasks' joints are hips and knees.)
+VALIDATION_CASES = {
+    "val_a": {"ab": 0.05, "hip": -0.75, "knee": 1.95},
+    "val_b": {"ab": -0.05, "hip": -1.05, "knee": 2.25},
+}
+
 
 def task_joints(task: str) -> tuple[str, ...]:
     """The stuck joints of a task name (``FL_knee`` or ``FL_hip+HR_knee``)."""
@@ -95,11 +105,13 @@ def level_for_progress(progress: float) -> int:
     return int(np.clip(np.floor(progress * NUM_LEVELS), 0, NUM_LEVELS - 1))
 
 
-def case_fault(joints: tuple[str, ...], case: str) -> Fault:
-    """The Fig. 3 case ``one`` or ``two`` for the given joints."""
-    if case not in CASES:
-        raise FaultError(f"unknown case {case!r}; valid choices: {', '.join(CASES)}")
-    return make_fault({j: CASES[case][joint_kind(j)] for j in joints})
+def case_fault(joints: tuple[str, ...], case: str, cases: dict | None = None) -> Fault:
+    """The Fig. 3 case ``one`` or ``two`` (or a case of ``cases``, e.g. ``VALIDATION_CASES``) for
+    the given joints."""
+    cases = CASES if cases is None else cases
+    if case not in cases:
+        raise FaultError(f"unknown case {case!r}; valid choices: {', '.join(cases)}")
+    return make_fault({j: cases[case][joint_kind(j)] for j in joints})
 
 
 def reference_leg_avoiding(hurt, preferred: tuple[str, ...] = LEGS) -> str:

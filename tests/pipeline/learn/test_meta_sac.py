@@ -42,7 +42,7 @@ def _grads(module):
     return [p.grad for p in module.parameters()]
 
 
-@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 10, "sub_sample_len": 2}],
+@pytest.mark.parametrize("ensemble", [{}, {"critic": "ensemble_v", "num_qvalue_nets": 10}],
                          ids=["meta_sac", "meta_redq"])
 def test_gradient_routing(ensemble):
     agent, loss = _loss(**ensemble)
@@ -72,10 +72,10 @@ def _value_losses(loss, calls: int = 6) -> set[float]:
 
 
 def test_meta_redq_has_ten_critics_and_a_fresh_target_subset_each_step():
-    _, loss = _loss(num_qvalue_nets=10, sub_sample_len=2)
+    _, loss = _loss(critic="ensemble_v", num_qvalue_nets=10)
     assert loss.sac.qvalue_network_params.batch_size == torch.Size([10])
     assert len(_value_losses(loss)) > 1  # V's target: the minimum over a fresh 2 of the 10
-    _, every = _loss(num_qvalue_nets=2, sub_sample_len=2)
+    _, every = _loss(critic="ensemble_v", num_qvalue_nets=2)
     assert len(_value_losses(every)) == 1  # a subset of 2 of 2 is always both
 
 
@@ -144,7 +144,7 @@ def test_q_loss_is_eq4_with_both_nets_on_the_whole_batch():
     z = torch.randn(B, SMALL.latent_dim)
     batch.set("z", z)
     batch.set(("next", "z"), z)
-    got, _ = loss.sac.qvalue_v1_loss(batch)
+    got, _ = loss.sac.qvalue_loss(batch)
     with torch.no_grad():
         with loss.sac.target_value_network_params.to_module(agent.value):
             v_next = agent.value.module(batch["next", "observation"], z).squeeze(-1)
@@ -183,7 +183,7 @@ def test_without_context_z_is_zero_and_the_encoder_gets_nothing():
     assert any(g is not None and g.abs().sum() > 0 for g in _grads(agent.actor))
 
 
-@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 10, "sub_sample_len": 2}],
+@pytest.mark.parametrize("ensemble", [{}, {"critic": "ensemble_v", "num_qvalue_nets": 10}],
                          ids=["meta_sac", "meta_redq"])
 def test_pearl_reductions_sum_the_q_nets_and_the_tasks_kl(ensemble):
     batch, context, legs = _batch(tasks=3), torch.randn(3, C, transition_dim()), torch.tensor([0, 1, 2])
@@ -209,14 +209,14 @@ def test_vmapped_critics_compute_the_looped_losses():
     batch, context, legs = _batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
     out = {}
     for vmap in (False, True):
-        _, loss = _loss(num_qvalue_nets=10, sub_sample_len=2, vmap_critics=vmap)
+        _, loss = _loss(critic="ensemble_v", num_qvalue_nets=10, vmap_critics=vmap)
         torch.manual_seed(1)
         out[vmap] = loss(batch, context, legs)
     for key in ("loss_qvalue", "loss_actor", "loss_value"):
         assert torch.allclose(out[True][key], out[False][key], atol=1e-5), key
 
 
-@pytest.mark.parametrize("ensemble", [{}, {"num_qvalue_nets": 4, "sub_sample_len": 2}])
+@pytest.mark.parametrize("ensemble", [{}, {"critic": "ensemble_v", "num_qvalue_nets": 4}])
 def test_shared_passes_give_the_old_steps_losses_and_gradients(ensemble):
     """``reuse_passes`` (V's target from the actor loss's (loc, scale); one encoder pass for both
     kinds of context) against the step that ran each pass apart, on one batch and one seed."""

@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pipeline.learn.tasks import validation_split
 from pipeline.world.faults import (
+    CASES,
+    FORWARD_TEST,
+    FORWARD_TRAIN,
     MAX_STUCK,
+    VALIDATION_CASES,
     Fault,
     FaultError,
     case_fault,
@@ -14,6 +19,7 @@ from pipeline.world.faults import (
     level_for_progress,
     parse_stuck,
     sample_angle,
+    task_joints,
     uninjured_reference_leg,
 )
 from pipeline.world.robots import JOINT_NAMES, make_robot
@@ -119,6 +125,23 @@ def test_case_angles_per_joint_kind():
 def test_unknown_case():
     with pytest.raises(FaultError, match="one, two"):
         case_fault(("FL_knee",), "three")
+    with pytest.raises(FaultError, match="val_a, val_b"):
+        case_fault(("FL_knee",), "one", VALIDATION_CASES)
+
+
+def test_the_validation_split_is_apart_from_fig3s_cases_and_the_test_legs():
+    split = validation_split("forward")
+    assert split["tasks"] == list(FORWARD_TRAIN) and not set(split["tasks"]) & set(FORWARD_TEST)
+    assert split["cases"].keys().isdisjoint(CASES)
+    for kind in ("hip", "knee"):  # the stuck joints' kinds of the forward tasks
+        fig3 = {case[kind] for case in CASES.values()} | {curriculum_range(f"FL_{kind}", 0)[0]}
+        for case in split["cases"].values():
+            assert case[kind] not in fig3, kind  # an angle no Fig. 3 cell nor level 0 holds
+            low, high = curriculum_range(f"FL_{kind}", 4)
+            assert low <= case[kind] <= high  # but one the training range reaches
+    faults = [case_fault(task_joints(t), c, VALIDATION_CASES) for t in split["tasks"] for c in split["cases"]]
+    assert len({f.as_dict().__repr__() for f in faults}) == 8
+    assert validation_split("diagonal") is None and validation_split("stuck2") is None
 
 
 @pytest.mark.parametrize(("joints", "leg"), [
