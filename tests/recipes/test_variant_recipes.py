@@ -74,8 +74,8 @@ def micro(micro_runs):
 def test_variant_smoke_run_reports_its_method_on_every_task(runs, name):
     results = json.loads((Path(runs[name]["run_dir"]) / "results.json").read_text())
     assert results["method"] == VARIANTS[name]
-    cells = {(r["task"], r["case"]) for r in results["records"] if r["method"] == VARIANTS[name]}
-    assert len(cells) == 16  # 8 forward tasks x 2 cases
+    cells = {(r["split"], r["task"], r["case"]) for r in results["records"] if r["method"] == VARIANTS[name]}
+    assert len(cells) == 16 + 8  # 8 forward tasks x Fig. 3's 2 cases, 4 training tasks x 2 validation cases
     assert (Path(runs[name]["run_dir"]) / "checkpoints" / "last.pt").is_file()
     assert runs[name]["updates"] > 0
 
