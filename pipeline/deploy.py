@@ -4,7 +4,7 @@
         [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
         [--no-noise] [--no-adapt] [--seed N] --out OUT
         [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
-        [--engine pybullet|mujoco]
+        [--engine pybullet|mujoco] [--realtime]
 
 Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
 and z, the causal Butterworth filter on the residual, linear interpolation of the
@@ -15,7 +15,9 @@ that context, the recognizer's injured leg and a switch to a reference leg it sp
 every few steps, the reference leg switched by hysteresis: ``pipeline.world.online_selection``),
 for faults that strike mid-episode (``--onset``).
 Writes the same ``rollout.npz`` / ``metrics.json`` / ``rollout.png`` as
-``pipeline.rollout``.
+``pipeline.rollout``. ``--realtime`` runs each step at its 50 Hz release on the wall clock, with
+a real-time scheduling class where the OS allows, and adds each step's compute time, wake-up
+lateness and missed 20 ms deadlines to ``metrics.json`` (``realtime``).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from pipeline.cli.args import (
     selection_from_args,
 )
 from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
+from pipeline.deployment.realtime import RealtimeClock, raise_priority
 from pipeline.evaluation.records import project_relative, write_outputs
 from pipeline.evaluation.video import check_video_path, write_video
 from pipeline.world.command_filter import FilterConfig
@@ -68,6 +71,9 @@ def parse_args(argv):
     add_selection_args(parser)
     add_engine_args(parser)
     add_video_args(parser)
+    parser.add_argument("--realtime", action="store_true",
+                        help="run at 50 Hz on the wall clock and report compute time, jitter and missed "
+                             "deadlines (pipeline/deployment/realtime.py)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -105,10 +111,15 @@ def main(argv: list[str] | None = None) -> int:
     env_config = EnvConfig(sim=sim, episode_seconds=args.seconds, speed=policy.config["speed"],
                            heading=policy.config["heading"], onset_seconds=args.onset,
                            onset_lock=args.onset_lock)
+    clock, scheduling = None, None
+    if args.realtime:
+        scheduling, clock = raise_priority(), RealtimeClock(CONTROL_HZ)
     data, metrics = run_deploy(policy, robot, fault, env_config, seed=args.seed, filter_config=filter_config,
                                interpolation=not args.no_interpolation, noise=not args.no_noise,
                                adapt=not args.no_adapt, online=online,
-                               true_leg=fault.injured_legs[0] if fault.joints else None)
+                               true_leg=fault.injured_legs[0] if fault.joints else None, clock=clock)
+    if clock is not None:
+        metrics["realtime"]["scheduling"] = scheduling
     metrics.update({"policy": "onnx", "onnx_dir": project_relative(args.onnx), "robot": robot.name,
                     "stuck": fault.as_dict(), "fault": fault.specs(), "speed": env_config.speed,
                     "heading": env_config.heading,
@@ -131,6 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         legs = f" predicted {adapt['predicted_leg']} -> reference {adapt['reference_leg']}" if adapt else ""
     print(f"onnx {robot.name} [{stuck}]: MELV {metrics['MELV']:.3f} MERP {metrics['MERP']:.3f} "
           f"steps {metrics['steps']}/{env_config.max_steps} fell {metrics['fell']}{legs} -> {args.out}")
+    if clock is not None:
+        rt = metrics["realtime"]
+        print(f"realtime ({scheduling}): {rt['missed_deadlines']} of {rt['steps']} {rt['period_ms']:g} ms "
+              f"deadlines missed; control step p50 {rt['control_ms']['p50']:.3f} ms, p99 "
+              f"{rt['control_ms']['p99']:.3f} ms; whole step p99 {rt['step_ms']['p99']:.3f} ms; wake-up "
+              f"lateness p99 {rt['wake_lateness_ms']['p99']:.3f} ms")
     return 0
 
 

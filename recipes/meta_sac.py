@@ -155,7 +155,7 @@ class Config(TrainConfig):
     kl_weight: float = ranged(0.01, NON_NEGATIVE)
     """beta of eq. (2) (the paper gives none; PEARL 0.1). With 0.1 the KL term left one live latent
     dimension and the diagonal recognizer read 49-60 % of fresh contexts; with 0.01 (and the two
-    settings below) it read 1,199 of 1,200 (results/encoder/README.md)."""
+    settings below) it read 1,199 of 1,200 at 40 gradient steps per round (results/encoder/README.md)."""
     recognizer_trains_encoder: bool = True
     """Let eq. (17)'s cross-entropy train the encoder too (a deviation: the paper trains the
     recognizer on the encoder as the critic left it). With False, the old settings kept z at
@@ -213,9 +213,10 @@ class Config(TrainConfig):
     the critic's), adaptation (fresh contexts collected as Algorithm 2 collects them: from
     standing, z = 0, the mean action, reference leg FL; pipeline/learn/adaptation_contexts.py) or
     both (each gradient step's cross-entropy over the tasks' z and the adaptation contexts' z).
-    buffer trains the recognizer on contexts unlike those it reads at test time (diagonal: 485 of
-    1,200 misclassified); both read 1,199 of 1,200. Runs without a context have no recognizer and
-    ignore it."""
+    buffer trains the recognizer on contexts unlike those it reads at test time (diagonal, with raw
+    inputs and KL 0.1: 485 of 1,200 misclassified, results/encoder/fig10-old-settings.json); both
+    read 1,199 of 1,200 (40 steps per round) and 1,200 (80). Runs without a context have no
+    recognizer and ignore it."""
     adaptation_contexts_every: int = ranged(10, POSITIVE)
     """recognizer_contexts adaptation or both: rounds between two collections of fresh contexts."""
     adaptation_contexts_per_task: int = ranged(8, POSITIVE)

@@ -10,9 +10,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import time
 
 import numpy as np
 
+from pipeline.deployment.realtime import RealtimeClock
 from pipeline.world import keys
 from pipeline.world.command import compose_command
 from pipeline.world.command_filter import ButterworthFilter, FilterConfig
@@ -104,11 +106,14 @@ def state_vector(state: dict) -> np.ndarray:
 def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *, seed: int = 0,
                filter_config: FilterConfig = FilterConfig(), interpolation: bool = True,
                noise: bool = True, adapt: bool = True, true_leg: str | None = None,
-               online: OnlineSelectionConfig | None = None) -> tuple[dict[str, np.ndarray], dict]:
+               online: OnlineSelectionConfig | None = None,
+               clock: RealtimeClock | None = None) -> tuple[dict[str, np.ndarray], dict]:
     """One episode of the deploy loop; returns ``rollout.npz`` arrays and ``metrics.json``.
 
     ``online``: the online selection module (``pipeline.world.online_selection``) instead of
-    Algorithm 2's one reading; ``env_config.onset_seconds`` lets the fault strike mid-episode."""
+    Algorithm 2's one reading; ``env_config.onset_seconds`` lets the fault strike mid-episode.
+    ``clock``: run each step at its 50 Hz release on the wall clock (``metrics["realtime"]``);
+    without it the loop runs as fast as it can."""
     # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
     # with it sees the same command path here.
     sim = make_sim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
@@ -131,9 +136,15 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     context, adaptation = [], None
     rows = {name: [] for name in (*STEP_ARRAYS, "q_ref", "reward", "done", "terminated", "sim_unstable")}
     for step in range(env_config.max_steps):
+        if clock is not None:
+            clock.wait(step)
         q_ref = gait.command().astype(np.float32)
         action = policy.act(obs, z)
-        state = sim.step(compose_command(q_ref, filt(action) if filt else action, policy.bound))
+        command = compose_command(q_ref, filt(action) if filt else action, policy.bound)
+        physics = time.perf_counter()
+        state = sim.step(command)
+        if clock is not None:
+            clock.physics(time.perf_counter() - physics)
         gait.update(state[keys.FOOT_CONTACT])
         next_obs = sense(state)
         fell, truncated = bool(state["fell"]), step + 1 >= env_config.max_steps
@@ -163,6 +174,8 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
                               "reference_leg": gait.ref_leg,
                               "leg_probabilities": {leg: float(p) for leg, p in zip(LEGS, probs)}}
         obs = next_obs
+        if clock is not None:
+            clock.done(step)
         if fell:
             break
     struck, onset_step = sim.fault, sim.onset_step  # onset_step None: no onset (or not reached)
@@ -174,4 +187,6 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
         adaptation = {**selection.summary(), "true_leg": true_leg}
     if adaptation is not None:
         metrics["adaptation"] = adaptation
+    if clock is not None:
+        metrics["realtime"] = clock.summary()
     return data, metrics
