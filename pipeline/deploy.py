@@ -103,6 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         check_video_path(args.video)
         if args.no_adapt and args.selection == "online":
             raise CliError("--no-adapt keeps z = 0 and the leg FL, --selection online reads them; valid: one")
+        if args.selection == "online" and not policy.selection_module:
+            raise CliError(f"{args.onnx} holds a policy without a selection module "
+                           f"({policy.config.get('method')}); valid: --selection once, which keeps z = 0 "
+                           "and the reference leg FL for it")
         online = selection_from_args(args)
     except BAD_INPUT as err:
         return fail(err)

@@ -20,6 +20,7 @@ from pipeline.deployment.loop import FORMAT, session
 from pipeline.evaluation.records import project_relative
 from pipeline.learn.buffers import transition_dim
 from pipeline.world import keys
+from pipeline.world.command import ACTION_MEANINGS
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.errors import BadInput
 from pipeline.world.gait import GaitParams
@@ -92,9 +93,15 @@ def _export(module: nn.Module, args: tuple, path: str, name: str) -> None:
 
 def deploy_config(agent, robot, run_config: dict, checkpoint: str) -> dict:
     bound = float(run_config["residual_bound"])
+    residual = run_config.get("residual", "joint")
+    if residual not in ACTION_MEANINGS:
+        raise BadInput(f"checkpoint {checkpoint} acts as residual {residual!r}, which the deploy loop cannot "
+                       f"compose; valid: {', '.join(ACTION_MEANINGS)}")
+    meaning = ACTION_MEANINGS[residual]
     return {
         "format": FORMAT, "opset": OPSET, "torch": torch.__version__, "onnxruntime": ort.__version__,
         "checkpoint": project_relative(checkpoint), "run": run_config.get("run_name"),
+        "method": run_config.get("method"),
         "robot": robot.name,
         "joint_names": list(JOINT_NAMES),
         "joint_convention": ("paper: standing at ab 0, hip -0.9, knee 1.8 rad; "
@@ -103,7 +110,11 @@ def deploy_config(agent, robot, run_config: dict, checkpoint: str) -> dict:
         "standing_pose": [float(v) for v in robot.standing_pose],
         "joint_lower": [float(v) for v in robot.joint_lower],
         "joint_upper": [float(v) for v in robot.joint_upper],
-        "action": {"kind": "residual added to the RAG's joint command", "bound_rad": bound},
+        "action": {"residual": meaning.name, "kind": meaning.description, "unit": meaning.unit,
+                   "bound": bound},
+        # Without one (the SAC baselines, REDQ) the deploy loop keeps z = 0 and reference leg FL,
+        # as their evaluation does: an untrained recognizer must never switch the RAG's leg.
+        "selection_module": bool(run_config.get("use_context", True)),
         "kp": float(robot.kp), "kd": float(robot.kd),
         "torque_limit": [float(v) for v in np.broadcast_to(robot.torque_limit, (12,))],
         "control_hz": 50.0, "sim_hz": 1000.0,

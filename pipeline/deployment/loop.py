@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.deployment.realtime import RealtimeClock
 from pipeline.world import keys
-from pipeline.world.command import compose_command
+from pipeline.world.command import ACTION_MEANINGS
 from pipeline.world.command_filter import ButterworthFilter, FilterConfig
 from pipeline.world.env_config import EnvConfig, make_gait, onset_rng
 from pipeline.world.episode import STEP_ARRAYS, episode_record
@@ -72,7 +72,15 @@ class OnnxPolicy:
                                f"{spec['inputs']} and {spec['outputs']}")
             self.sessions[name] = sess
         self.latent_dim = int(self.config["latent_dim"])
-        self.bound = float(self.config["action"]["bound_rad"])
+        action = self.config.get("action", {})
+        if action.get("residual") not in ACTION_MEANINGS or "selection_module" not in self.config:
+            raise BadInput(f"{path} does not say what the action means or whether the policy has a "
+                           f"selection module (an export from before both were recorded); valid: a "
+                           f"directory re-exported with pipeline.export (residual one of "
+                           f"{', '.join(ACTION_MEANINGS)})")
+        self.meaning = ACTION_MEANINGS[action["residual"]]
+        self.bound = float(action["bound"])
+        self.selection_module = bool(self.config["selection_module"])
         self._check_shapes()
 
     def _check_shapes(self) -> None:
@@ -113,7 +121,13 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     ``online``: the online selection module (``pipeline.world.online_selection``) instead of
     Algorithm 2's one reading; ``env_config.onset_seconds`` lets the fault strike mid-episode.
     ``clock``: run each step at its 50 Hz release on the wall clock (``metrics["realtime"]``);
-    without it the loop runs as fast as it can."""
+    without it the loop runs as fast as it can. The action means what ``deploy.json`` says
+    (``ACTION_MEANINGS``); a policy without a selection module keeps z = 0 and its first
+    reference leg (no Algorithm 2, no online module), as in its evaluation."""
+    if online is not None and not policy.selection_module:
+        raise BadInput("this policy has no selection module (deploy.json: selection_module false); "
+                       "valid: --selection once, which keeps z = 0 and the reference leg FL for it")
+    adapt = adapt and policy.selection_module
     # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
     # with it sees the same command path here.
     sim = make_sim(robot, dataclasses.replace(env_config.sim, command_ramp=interpolation), seed=seed)
@@ -138,9 +152,10 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     for step in range(env_config.max_steps):
         if clock is not None:
             clock.wait(step)
-        q_ref = gait.command().astype(np.float32)
         action = policy.act(obs, z)
-        command = compose_command(q_ref, filt(action) if filt else action, policy.bound)
+        command, q_ref = policy.meaning.compose(filt(action) if filt else action, gait=gait, robot=robot,
+                                                bound=policy.bound)
+        command, q_ref = command.astype(np.float32), q_ref.astype(np.float32)
         physics = time.perf_counter()
         state = sim.step(command)
         if clock is not None:

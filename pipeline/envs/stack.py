@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from torchrl.envs import Compose, Transform, TransformedEnv
 
 from pipeline.envs.quadruped import QuadrupedEnv
-from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+from pipeline.world.command import ACTION_MEANINGS, DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig, make_gait
 from pipeline.world.errors import BadInput
 from pipeline.world.faults import Fault
@@ -33,14 +33,14 @@ def _standing(robot, config, *, bound, gait_params, ref_leg):
     return StandingResidual(robot=robot, bound=bound)
 
 
-RESIDUALS: dict[str, ResidualFactory] = {
-    "joint": _joint,
-    "foothold": _foothold,
-    "standing": _standing,
-}
-"""The residual-writer registry: what the policy's action means. A joint residual over the
-RAG (the method), a foot-target residual over the RAG (Foothold ablation) or a joint
-residual over the standing pose (NoRef). A new meaning is a transform file plus one entry."""
+_TRANSFORMS: dict[str, ResidualFactory] = {"joint": _joint, "foothold": _foothold, "standing": _standing}
+RESIDUALS: dict[str, ResidualFactory] = {name: _TRANSFORMS[name] for name in ACTION_MEANINGS}
+"""The residual-writer registry: each action meaning's transform (``ACTION_MEANINGS`` in
+``pipeline/world/command.py`` is the one list, with the deploy loop's command and the export's
+text; a meaning without a transform here fails at import). A joint residual over the RAG (the
+method), a foot-target residual over the RAG (Foothold ablation) or a joint residual over the
+standing pose (NoRef). A new meaning is a transform file, its ``ACTION_MEANINGS`` entry and one
+entry here."""
 
 
 def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,

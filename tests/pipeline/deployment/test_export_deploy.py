@@ -28,13 +28,15 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.a
 SMALL = dict(encoder_hidden=(32,), recognizer_hidden=(32,), actor_hidden=(32, 32), critic_hidden=(32,))
 
 
-def _checkpoint(path, *, latent_dim=5, residual_scale=1.0, seed=0):
+def _checkpoint(path, *, latent_dim=5, residual_scale=1.0, seed=0, residual="joint", bound=0.15,
+                use_context=True):
     torch.manual_seed(seed)
-    agent = Agent(AgentConfig(latent_dim=latent_dim, residual_bound=0.15, **SMALL))
+    agent = Agent(AgentConfig(latent_dim=latent_dim, residual_bound=bound, **SMALL))
     with torch.no_grad():  # scale > 1 gives the untrained actor residuals that matter
         agent.actor.module[0].module.net[-1].weight.mul_(residual_scale)
-    config = {"robot": "a1", "experiment": "forward", "adapt_steps": 10, "residual_bound": 0.15,
-              "speed": 0.5, "latent_dim": latent_dim, "eval_seconds": 1.0, **SMALL}
+    config = {"robot": "a1", "experiment": "forward", "adapt_steps": 10, "residual_bound": bound,
+              "speed": 0.5, "latent_dim": latent_dim, "eval_seconds": 1.0, "residual": residual,
+              "use_context": use_context, **SMALL}
     save_checkpoint(str(path), {"config": config, "agent": agent.state_dict()})
     return agent
 
@@ -52,7 +54,8 @@ def test_export_writes_three_graphs_with_parity(exported):
     config = json.loads((out / "deploy.json").read_text())
     assert sorted(os.listdir(out)) == ["actor.onnx", "deploy.json", "encoder.onnx", "recognizer.onnx"]
     assert config["opset"] == 17 and config["robot"] == "a1" and len(config["joint_names"]) == 12
-    assert config["action"]["bound_rad"] == 0.15 and config["control_hz"] == 50.0
+    assert config["action"]["bound"] == 0.15 and config["control_hz"] == 50.0
+    assert config["action"]["residual"] == "joint" and config["selection_module"] is True
     assert max(config["parity_max_abs_diff"].values()) <= PARITY_TOL
     sessions = {name: session(str(out / spec["file"])) for name, spec in config["graphs"].items()}
     diff = parity(graph_modules(agent), sessions, example_inputs(agent, batch=17, context=1, seed=3))
@@ -110,6 +113,52 @@ def test_deploy_loop_matches_the_torch_rollout_without_noise_or_filter(exported,
     assert metrics["adaptation"]["predicted_leg"] == torch_metrics["adaptation"]["predicted_leg"]
     assert metrics["MELV"] == pytest.approx(torch_metrics["MELV"], abs=0.02)
     assert metrics["MERP"] == pytest.approx(torch_metrics["MERP"], abs=0.02)
+
+
+@pytest.mark.parametrize(("residual", "bound", "use_context"), [
+    ("standing", 0.8, True),  # NoRef+MetaRL: over the standing pose, no RAG
+    ("foothold", 0.04, True),  # Foothold+MetaRL: foot-target offsets (m), then IK
+    ("joint", 0.15, False),  # Ref+PartSAC, REDQ: no selection module
+], ids=["noref", "foothold", "no-selection-module"])
+def test_every_action_meaning_deploys_as_its_torch_rollout(tmp_path, monkeypatch, residual, bound,
+                                                           use_context):
+    """The deploy loop reads the action as the run trained it, and never runs Algorithm 2 for a
+    policy that has no selection module (its evaluation keeps z = 0 and the reference leg FL)."""
+    agent = _checkpoint(tmp_path / "last.pt", residual_scale=100.0, residual=residual, bound=bound,
+                        use_context=use_context)
+    config = export(str(tmp_path / "last.pt"), str(tmp_path / "onnx"))
+    assert (config["action"]["residual"], config["selection_module"]) == (residual, use_context)
+    _noiseless_episodes(monkeypatch)
+    robot, fault = make_robot("a1"), parse_stuck(["HL_knee=2.1"])
+    env = EnvConfig(episode_seconds=0.6)
+    controller = Adaptive(agent, adapt_steps=10, use_context=use_context)
+    torch_data, torch_metrics = episodes.run_episode(robot, fault, env, controller=controller,
+                                                     residual=residual, residual_bound=bound)
+    data, metrics = loop.run_deploy(loop.OnnxPolicy(str(tmp_path / "onnx")), robot, fault, env, noise=False,
+                                    filter_config=FilterConfig(enabled=False), interpolation=False)
+    steps = min(20, len(data["q_cmd"]), len(torch_data["q_cmd"]))
+    assert np.abs(data["q_cmd"][:steps] - data["q_ref"][:steps]).max() > 0.02  # the actor acts
+    assert np.abs(data["q_cmd"][:steps] - torch_data["q_cmd"][:steps]).max() < 1e-3
+    assert np.abs(data["q_ref"][:steps] - torch_data["q_ref"][:steps]).max() < 1e-3
+    ours, theirs = metrics.get("adaptation", {}), torch_metrics.get("adaptation", {})
+    assert ("predicted_leg" in ours) == ("predicted_leg" in theirs) == use_context  # Algorithm 2 or not
+    if use_context:
+        assert ours["predicted_leg"] == theirs["predicted_leg"]
+    else:
+        assert metrics["reference_leg"] == theirs["reference_leg"] == "FL"
+
+
+def test_an_export_from_before_the_action_was_recorded_is_refused_in_one_line(exported, tmp_path):
+    _, out = exported
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    config = json.loads((old / "deploy.json").read_text())
+    config["action"] = {"kind": "residual added to the RAG's joint command", "bound_rad": 0.15}
+    del config["selection_module"]
+    (old / "deploy.json").write_text(json.dumps(config))
+    with pytest.raises(loop.BadInput, match="re-exported with pipeline.export") as err:
+        loop.OnnxPolicy(str(old))
+    assert "\n" not in str(err.value)
 
 
 def test_the_deploy_loops_online_module_matches_the_torch_one(exported, monkeypatch):
