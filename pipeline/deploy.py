@@ -4,7 +4,7 @@
         [--sim-hz 1000] [--filter-order 2] [--cutoff-hz 20] [--no-filter] [--no-interpolation]
         [--no-noise] [--no-adapt] [--seed N] --out OUT
         [--onset SECONDS [--onset-lock current|stated]] [--selection once|online ...]
-        [--engine pybullet|mujoco] [--realtime]
+        [--engine pybullet|mujoco] [--realtime [--no-priority]]
 
 Each 50 Hz step: the RAG's reference, the ONNX actor's residual on the noisy state
 and z, the causal Butterworth filter on the residual, linear interpolation of the
@@ -74,6 +74,8 @@ def parse_args(argv):
     parser.add_argument("--realtime", action="store_true",
                         help="run at 50 Hz on the wall clock and report compute time, jitter and missed "
                              "deadlines (pipeline/deployment/realtime.py)")
+    parser.add_argument("--no-priority", action="store_true",
+                        help="with --realtime: keep the default scheduling (what the real-time class buys)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory")
     return parser.parse_args(argv)
@@ -82,6 +84,8 @@ def parse_args(argv):
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
+        if args.no_priority and not args.realtime:
+            raise CliError("--no-priority sets the scheduling of --realtime; valid: both, or neither")
         if args.sim_hz < CONTROL_HZ or args.sim_hz % int(CONTROL_HZ):
             raise CliError(f"--sim-hz {args.sim_hz} is not a multiple of the {CONTROL_HZ:g} Hz control rate; "
                            "valid: 50, 100, ..., e.g. 500, 1000, 2000")
@@ -117,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
                            onset_lock=args.onset_lock)
     clock, scheduling = None, None
     if args.realtime:
-        scheduling, clock = raise_priority(), RealtimeClock(CONTROL_HZ)
+        scheduling = "SCHED_OTHER (default, --no-priority)" if args.no_priority else raise_priority()
+        clock = RealtimeClock(CONTROL_HZ)
     data, metrics = run_deploy(policy, robot, fault, env_config, seed=args.seed, filter_config=filter_config,
                                interpolation=not args.no_interpolation, noise=not args.no_noise,
                                adapt=not args.no_adapt, online=online,

@@ -51,3 +51,12 @@ def test_deploy_realtime_runs_on_the_wall_clock_and_reports_its_deadlines(tmp_pa
     assert {"p50", "p99", "max"} <= realtime["control_ms"].keys() and realtime["scheduling"]
     assert 0 <= realtime["missed_deadlines"] <= 50
     assert "deadlines missed" in proc.stdout
+
+
+def test_no_priority_without_realtime_is_one_line(tmp_path, capsys):
+    from pipeline.deploy import main
+
+    assert main(["--onnx", str(tmp_path), "--no-priority", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--no-priority sets the scheduling of --realtime" in err
+    assert not (tmp_path / "out").exists()
