@@ -111,3 +111,43 @@ def test_deploy_command_imports_no_torch_transitively():
                 todo.append(imported)
     assert not hits, "\n".join(hits)
     assert "pipeline.deployment.loop" in seen and "pipeline.world.sim" in seen
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    return ".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)
+
+
+def test_no_import_cycle_among_the_modules_lazy_imports_included():
+    """A cycle through an import inside a function still ties two files together (the engine
+    registry and an engine importing each other was one): every strongly connected component of
+    the module graph, lazy imports included, is a single module."""
+    modules = {_module_name(p): p for p in FILES}
+    graph = {m: {n for _, n in imports(p) if n in modules and n != m} for m, p in modules.items()}
+    index, low, stack, on_stack, cycles = {}, {}, [], set(), []
+
+    def visit(v):  # Tarjan's algorithm
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    assert not cycles, cycles

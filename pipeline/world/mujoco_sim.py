@@ -25,7 +25,7 @@ import numpy as np
 
 from pipeline.world.errors import BadInput
 from pipeline.world.robots import NUM_JOINTS
-from pipeline.world.sim import Observed, QuadrupedWorld
+from pipeline.world.world import Observed, QuadrupedWorld
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
 FLOOR_CONTYPE, FLOOR_CONAFFINITY = 1, 2

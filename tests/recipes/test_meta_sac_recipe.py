@@ -300,7 +300,7 @@ def test_adaptation_contexts_per_step_sets_the_cross_entropys_sample(tmp_path, m
 
 def test_training_with_onset_in_part_of_the_episodes_runs_and_records_it(tmp_path, monkeypatch):
     """The recipe's env gets the drawn onset (the sims see it at reset), the config records it."""
-    from pipeline.world.sim import QuadrupedSim
+    from pipeline.world.pybullet_sim import QuadrupedSim
 
     onsets = []
     reset = QuadrupedSim.reset

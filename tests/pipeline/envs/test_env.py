@@ -86,7 +86,7 @@ def test_gymnasium_env_checks_and_holds_a_stuck_joint():
 
 
 def test_fixed_healthy_fault_matches_bare_sim_reset():
-    from pipeline.world.sim import QuadrupedSim
+    from pipeline.world.pybullet_sim import QuadrupedSim
 
     env = make_env(make_robot("a1"), SHORT, fault=Fault(), seed=0)
     td = env.reset()
@@ -143,7 +143,8 @@ def test_env_runs_inside_parallel_env():
 
 def test_command_ramp_steps_through_the_interpolated_substeps():
     from pipeline.world.faults import parse_stuck
-    from pipeline.world.sim import QuadrupedSim, interpolate
+    from pipeline.world.pybullet_sim import QuadrupedSim
+    from pipeline.world.world import interpolate
 
     robot = make_robot("a1")
     fault = parse_stuck(["FR_knee=2.0"], robot)
