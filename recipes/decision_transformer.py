@@ -17,7 +17,6 @@ import dataclasses
 import fcntl
 import json
 import os
-import sys
 import time
 from dataclasses import dataclass
 from typing import ClassVar
@@ -27,29 +26,26 @@ import torch
 from torchrl.objectives import DTLoss
 from tqdm import tqdm
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)  # `python recipes/decision_transformer.py` from a checkout
-
-from modules.decision_transformer import make_dt_module  # noqa: E402
-from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate  # noqa: E402
-from pipeline.evaluation.expert_episodes import expert_episodes  # noqa: E402
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from pipeline.evaluation.run_report import finish_run  # noqa: E402
-from pipeline.learn import dt_dataset  # noqa: E402
-from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
-from pipeline.learn.collection import COLLECTORS  # noqa: E402
-from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy  # noqa: E402
-from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.run_setup import (  # noqa: E402
-    TrainConfig,  # noqa: E402
+from modules.decision_transformer import make_dt_module
+from pipeline.cli import parse_config, run_recipe
+from pipeline.evaluation.evaluate import evaluate
+from pipeline.evaluation.expert_episodes import expert_episodes
+from pipeline.evaluation.methods import Method, register
+from pipeline.evaluation.run_report import finish_run
+from pipeline.learn import dt_dataset
+from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state
+from pipeline.learn.collection import COLLECTORS
+from pipeline.learn.dt_controller import DT_FORMAT, DTController, dt_policy
+from pipeline.learn.run_log import MetricLog, RunClock
+from pipeline.learn.run_setup import (
+    TrainConfig,
     learner_threads,
     open_run_dir,
     run_name,
 )
-from pipeline.learn.runspec import RunSpec  # noqa: E402
-from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
-from pipeline.learn.validation import (  # noqa: E402
+from pipeline.learn.runspec import RunSpec
+from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.validation import (
     FRACTION,
     LOGGERS,
     NON_NEGATIVE,
@@ -58,9 +54,9 @@ from pipeline.learn.validation import (  # noqa: E402
     check_numbers,
     ranged,
 )
-from pipeline.world import keys  # noqa: E402
-from pipeline.world.robots import make_robot  # noqa: E402
-from recipes import meta_sac  # noqa: E402
+from pipeline.world import keys
+from pipeline.world.robots import make_robot
+from recipes import meta_sac
 
 TARGET_RETURNS = ("max", "p90")
 

@@ -10,16 +10,12 @@ last M transitions (``pipeline.learn.mbrl.learners.damage_features``).
 
 from __future__ import annotations
 
-import os
-import sys
 from dataclasses import dataclass
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from recipes.grbal import PRESETS as GRBAL_PRESETS  # noqa: E402
-from recipes.grbal import Config as GrBALConfig  # noqa: E402
-from recipes.grbal import cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
+from pipeline.evaluation.methods import Method, register
+from recipes.grbal import PRESETS as GRBAL_PRESETS
+from recipes.grbal import Config as GrBALConfig
+from recipes.grbal import cli, main  # noqa: F401  (every recipe has Config, PRESETS, main)
 
 
 @dataclass

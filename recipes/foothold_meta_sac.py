@@ -8,15 +8,11 @@ The bill of materials is meta_sac.py's; only the config below differs.
 
 from __future__ import annotations
 
-import os
-import sys
 from dataclasses import dataclass
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from recipes.meta_sac import PRESETS, cli, main  # noqa: E402,F401  (every recipe has Config, PRESETS, main)
-from recipes.meta_sac import Config as MetaSACConfig  # noqa: E402
+from pipeline.evaluation.methods import Method, register
+from recipes.meta_sac import PRESETS, cli, main  # noqa: F401  (every recipe has Config, PRESETS, main)
+from recipes.meta_sac import Config as MetaSACConfig
 
 
 @dataclass

@@ -26,16 +26,14 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.evaluation.episodes import run_episodes  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate  # noqa: E402
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from pipeline.evaluation.run_report import finish_run  # noqa: E402
-from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state  # noqa: E402
-from pipeline.learn.mbrl.learners import LEARNERS  # noqa: E402
-from pipeline.learn.mbrl.runs import (  # noqa: E402
+from pipeline.cli import parse_config, run_recipe
+from pipeline.evaluation.episodes import run_episodes
+from pipeline.evaluation.evaluate import evaluate
+from pipeline.evaluation.methods import Method, register
+from pipeline.evaluation.run_report import finish_run
+from pipeline.learn.checkpoint import load_checkpoint, rng_state, save_checkpoint, set_rng_state
+from pipeline.learn.mbrl.learners import LEARNERS
+from pipeline.learn.mbrl.runs import (
     MBRL_FORMAT,
     add_episodes,
     learner_from_config,
@@ -43,16 +41,16 @@ from pipeline.learn.mbrl.runs import (  # noqa: E402
     make_store,
     windows,
 )
-from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.run_setup import (  # noqa: E402
-    TrainConfig,  # noqa: E402
+from pipeline.learn.run_log import MetricLog, RunClock
+from pipeline.learn.run_setup import (
+    TrainConfig,
     learner_threads,
     open_run_dir,
     run_name,
 )
-from pipeline.learn.runspec import RunSpec  # noqa: E402
-from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
-from pipeline.learn.validation import (  # noqa: E402
+from pipeline.learn.runspec import RunSpec
+from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.validation import (
     LOGGERS,
     NON_NEGATIVE,
     POSITIVE,
@@ -61,9 +59,9 @@ from pipeline.learn.validation import (  # noqa: E402
     check_numbers,
     ranged,
 )
-from pipeline.world.env_config import EnvConfig  # noqa: E402
-from pipeline.world.faults import level_for_progress, task_fault  # noqa: E402
-from pipeline.world.robots import make_robot  # noqa: E402
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.faults import level_for_progress, task_fault
+from pipeline.world.robots import make_robot
 
 
 @dataclass

@@ -26,41 +26,38 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)  # `python recipes/meta_sac.py` from a checkout
-
-from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.envs.stack import env_for_share  # noqa: E402
-from pipeline.evaluation.diagnostics import (  # noqa: E402
+from pipeline.cli import parse_config, run_recipe
+from pipeline.envs.stack import env_for_share
+from pipeline.evaluation.diagnostics import (
     adaptation_contexts,
     adaptation_contexts_job,
     add_adaptation_contexts,
     diagnose,
     diagnostic_metrics,
 )
-from pipeline.evaluation.evaluate import eval_metrics, evaluate  # noqa: E402
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from pipeline.evaluation.plots import plot_learning_curves  # noqa: E402
-from pipeline.evaluation.run_report import finish_run  # noqa: E402
-from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts  # noqa: E402
-from pipeline.learn.agent import Agent  # noqa: E402
-from pipeline.learn.background import BackgroundJobs, can_ship  # noqa: E402
-from pipeline.learn.buffers import TaskBuffers  # noqa: E402
-from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot  # noqa: E402
-from pipeline.learn.collection import make_rounds, round_stats  # noqa: E402
-from pipeline.learn.losses import make_loss, make_optimizer  # noqa: E402
-from pipeline.learn.run_log import MetricLog, RunClock  # noqa: E402
-from pipeline.learn.run_setup import (  # noqa: E402
-    TrainConfig,  # noqa: E402
+from pipeline.evaluation.evaluate import eval_metrics, evaluate
+from pipeline.evaluation.methods import Method, register
+from pipeline.evaluation.plots import plot_learning_curves
+from pipeline.evaluation.run_report import finish_run
+from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts
+from pipeline.learn.agent import Agent
+from pipeline.learn.background import BackgroundJobs, can_ship
+from pipeline.learn.buffers import TaskBuffers
+from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot
+from pipeline.learn.collection import make_rounds, round_stats
+from pipeline.learn.losses import make_loss, make_optimizer
+from pipeline.learn.run_log import MetricLog, RunClock
+from pipeline.learn.run_setup import (
+    TrainConfig,
     learner_threads,
     open_run_dir,
     run_name,
 )
-from pipeline.learn.runspec import RunSpec  # noqa: E402
-from pipeline.learn.tasks import task_splits, training_tasks  # noqa: E402
-from pipeline.learn.threads import LearnerThreads  # noqa: E402
-from pipeline.learn.update import make_update_step  # noqa: E402
-from pipeline.learn.validation import (  # noqa: E402
+from pipeline.learn.runspec import RunSpec
+from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.threads import LearnerThreads
+from pipeline.learn.update import make_update_step
+from pipeline.learn.validation import (
     COLLECTED_RECOGNIZER_CONTEXTS,
     NON_NEGATIVE,
     POSITIVE,
@@ -70,18 +67,18 @@ from pipeline.learn.validation import (  # noqa: E402
     ranged,
     validate_config,
 )
-from pipeline.world.command import DEFAULT_RESIDUAL_BOUND  # noqa: E402
-from pipeline.world.env_config import EnvConfig  # noqa: E402
-from pipeline.world.errors import RunFailure  # noqa: E402
-from pipeline.world.faults import (  # noqa: E402
+from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+from pipeline.world.env_config import EnvConfig
+from pipeline.world.errors import RunFailure
+from pipeline.world.faults import (
     FAULT_KINDS,
     level_for_progress,
     reference_leg_avoiding,
     task_leg,
     task_legs,
 )
-from pipeline.world.robots import LEGS, make_robot  # noqa: E402
-from pipeline.world.sim import SimConfig  # noqa: E402
+from pipeline.world.robots import LEGS, make_robot
+from pipeline.world.sim import SimConfig
 
 
 @dataclass

@@ -10,31 +10,27 @@ Ref-Only is deterministic (the RAG reads clean contacts), so one evaluation seed
 from __future__ import annotations
 
 import dataclasses
-import os
-import sys
 import time
 from dataclasses import dataclass
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from pipeline.cli import parse_config, run_recipe  # noqa: E402
-from pipeline.evaluation.evaluate import evaluate  # noqa: E402
-from pipeline.evaluation.methods import Method, register  # noqa: E402
-from pipeline.evaluation.run_report import finish_run  # noqa: E402
-from pipeline.learn.run_setup import (  # noqa: E402
-    RunConfig,  # noqa: E402
+from pipeline.cli import parse_config, run_recipe
+from pipeline.evaluation.evaluate import evaluate
+from pipeline.evaluation.methods import Method, register
+from pipeline.evaluation.run_report import finish_run
+from pipeline.learn.run_setup import (
+    RunConfig,
     open_run_dir,
     run_name,
 )
-from pipeline.learn.runspec import RunSpec  # noqa: E402
-from pipeline.learn.tasks import task_splits  # noqa: E402
-from pipeline.learn.validation import (  # noqa: E402
+from pipeline.learn.runspec import RunSpec
+from pipeline.learn.tasks import task_splits
+from pipeline.learn.validation import (
     NON_NEGATIVE,
     POSITIVE,
     ranged,
-    validate_config,  # noqa: E402
+    validate_config,
 )
-from pipeline.world.robots import make_robot  # noqa: E402
+from pipeline.world.robots import make_robot
 
 PRESETS = {"smoke": dict(eval_seconds=1.0), "quick": {}, "paper": {}}
 

@@ -12,11 +12,8 @@ recipe (``tests/test_layers.py``), and no second list needs keeping in step.
 from __future__ import annotations
 
 import importlib
-import sys
+import pkgutil
 from dataclasses import dataclass, field
-from pathlib import Path
-
-RECIPES_DIR = Path(__file__).resolve().parents[2] / "recipes"
 
 
 @dataclass(frozen=True)
@@ -73,12 +70,12 @@ def _discover() -> None:
     if _discovered:
         return
     _discovered = True
-    root = str(RECIPES_DIR.parent)
-    if root not in sys.path:
-        sys.path.insert(0, root)
-    for path in sorted(RECIPES_DIR.glob("*.py")):
-        if not path.stem.startswith("_"):
-            importlib.import_module(f"recipes.{path.stem}")
+    # The recipes package as installed (a wheel ships it; an editable install or a checkout's
+    # cwd finds the checkout's), every module of it once, by name.
+    recipes = importlib.import_module("recipes")
+    for info in sorted(pkgutil.iter_modules(recipes.__path__), key=lambda m: m.name):
+        if not info.name.startswith("_"):
+            importlib.import_module(f"recipes.{info.name}")
 
 
 def methods() -> tuple[Method, ...]:

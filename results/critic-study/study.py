@@ -91,7 +91,8 @@ def report(runs_dir: str, preset: str = PRESET, out_dir: str = HERE) -> None:
             if os.path.isfile(os.path.join(d, "results.json"))]
     result = compare(done, os.path.join(out_dir, "compare"), inference_calls=50)
     out = {"runs": len(done), "splits": {}, "wall": {}}
-    for split in evaluated_splits(result):
+    order = [s for s in ("train", "validation", "test") if s in evaluated_splits(result)]
+    for split in order:
         scores = score_matrices(result, split)
         out["splits"][split] = {"iqm": interval_estimates(scores),
                                 "pairs": improvement(scores, factor_pairs())}
@@ -136,7 +137,7 @@ def factors_markdown(out: dict) -> str:
             lines.append(f"| {name} | {runs} | " + " | ".join(cellv) + f" | {loop} | {step} |")
     lines += ["", "P(X > Y) [95 % CI] for each factor (verdict: X above / Y above / inconclusive)", "",
               "| factor | X | Y | " + " | ".join(splits) + " |", "|---|---|---|" + "---|" * len(splits)]
-    claims = dict.fromkeys(p[2] for s in splits for p in out["splits"][s]["pairs"])
+    claims = dict.fromkeys(p["claim"] for s in splits for p in out["splits"][s]["pairs"])
     for claim in claims:
         by = {s: next((p for p in out["splits"][s]["pairs"] if p["claim"] == claim), None) for s in splits}
         any_p = next(p for p in by.values() if p)
@@ -165,7 +166,8 @@ def plot_cells(out: dict, path: str) -> None:
             ax.errorbar(p, i, xerr=[[p - low], [high - p]], fmt="o", color=color, capsize=3)
         ax.set_yticks(range(len(names)), names)
         ax.set_xlabel("MELV IQM (95 % CI)")
-        what = "training joints at unseen angles" if split == "validation" else f"{split} tasks"
+        what = {"train": "training joints, Fig. 3's cases", "validation": "training joints, other angles",
+                "test": "hind-leg joints, Fig. 3's cases"}.get(split, split)
         ax.set_title(f"{split} ({what})")
         ax.grid(axis="x", alpha=0.3)
     fig.suptitle("Critic study on the A1, quick preset: V or none x 2 or 10 Q nets, "

@@ -5,8 +5,8 @@ import pytest
 
 from pipeline.world import keys
 from pipeline.world.faults import FAULT_KINDS, Fault, FaultError, parse_faults, parse_stuck
-from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.pybullet_sim import QuadrupedSim
+from pipeline.world.robots import JOINT_NAMES, make_robot
 from pipeline.world.sim import SimConfig
 
 ONE_SUBSTEP = SimConfig(action_repeat=1)  # every control step is one PD substep: each is checked
