@@ -437,6 +437,7 @@ def main(cfg: Config) -> dict:
                             cfg.adaptation_contexts_per_step or cfg.adaptation_contexts_per_task)
                         extra["recognizer_with_tasks"] = cfg.recognizer_contexts == "both"
                     losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates, **extra)
+                    learner.step_done()
                     updates += 1
             owed -= int(owed)
             first_losses = first_losses or {k: float(v.detach()) for k, v in losses.items()}
@@ -479,6 +480,7 @@ def main(cfg: Config) -> dict:
             results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,
                                               ablations=cfg.diagnose_ablations, show_progress=True)
     results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
+                    "learner_thread_trips": learner.trips,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     log.log(eval_metrics(results), frames)
     if "diagnostics" in results:
