@@ -61,7 +61,7 @@ class OnlineSelectionConfig:
     Between the noise of a stuck joint (0.01) and the least moving healthy joint (0.03). 0:
     no gate (every reading counts)."""
     still_window: int = 25
-    """Transitions the gate looks at (0.5 s; at most ``window``): shorter than ``window`` so
+    """Transitions the gate looks at (0.5 s; a longer value reads the whole ``window``): shorter so
     that the gate opens half a second after a joint locks, while the recognizer still reads a
     full context."""
 
