@@ -132,6 +132,7 @@ class QuadrupedWorld:
         is zero until the first substep."""
         self.driven, self.locked, self.torque_limit, self.q_hold = (act.driven, act.locked,
                                                                     act.torque_limit, act.start_q)
+        self.angle_offset = act.angle_offset
         self._tau = np.zeros(int(self.driven.sum()))
         self._actuated()
 
@@ -141,7 +142,7 @@ class QuadrupedWorld:
         robot, driven, limit = self.robot, self.driven, self.torque_limit
         q_raw, dq_raw = self._joint_state()
         sign = robot.joint_sign
-        q = sign * q_raw
+        q = sign * q_raw + self.angle_offset  # what the encoders report
         dq = sign * dq_raw
         tau = robot.kp * (q_cmd - q) - robot.kd * dq
         tau = np.minimum(np.maximum(tau, -limit), limit)[driven]
@@ -219,7 +220,7 @@ class QuadrupedWorld:
         robot = self.robot
         seen = self._observe()
         pos, rot, rpy, lin, ang = seen.pos, seen.rot, seen.rpy, seen.lin, seen.ang
-        q, dq = robot.to_paper(seen.q_raw), robot.to_paper(seen.dq_raw)
+        q, dq = robot.to_paper(seen.q_raw) + self.angle_offset, robot.to_paper(seen.dq_raw)  # as reported
         unstable = not (np.all(np.isfinite(lin)) and np.all(np.isfinite(q)) and np.all(np.isfinite(pos))
                         and np.abs(lin).max() < MAX_LIN_VEL and np.abs(dq).max() < MAX_JOINT_VEL)
         fell = seen.trunk_hit or abs(rpy[0]) > self.config.max_tilt or abs(rpy[1]) > self.config.max_tilt

@@ -27,13 +27,16 @@ class Actuation:
     """Joints held at ``start_q`` by a stiff position motor; they ignore their command."""
     torque_limit: np.ndarray
     """Per joint, N m."""
+    angle_offset: np.ndarray
+    """Per joint, what its encoder adds to the true angle (rad, paper convention): the PD law and
+    the state read the sum."""
 
     @classmethod
     def healthy(cls, robot: RobotSpec) -> Actuation:
         n = len(robot.torque_limit)
         return cls(start_q=np.array(robot.standing_pose, dtype=np.float64),
                    driven=np.ones(n, dtype=bool), locked=np.zeros(n, dtype=bool),
-                   torque_limit=np.array(robot.torque_limit, dtype=np.float64))
+                   torque_limit=np.array(robot.torque_limit, dtype=np.float64), angle_offset=np.zeros(n))
 
 
 NUM_LEVELS = 5

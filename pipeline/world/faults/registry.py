@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pipeline.world.faults.base import FaultKind
 from pipeline.world.faults.free import Free
+from pipeline.world.faults.offset import Offset
 from pipeline.world.faults.stuck import Stuck
 from pipeline.world.faults.weak import Weak
 
@@ -12,6 +13,7 @@ FAULT_KINDS: dict[str, FaultKind] = {kind.name: kind for kind in (
     Stuck(),
     Free(),
     Weak(),
+    Offset(),
 )}
 
 

@@ -20,8 +20,8 @@ def _drive(sim: QuadrupedSim, robot, steps: int = 300):
         yield k
 
 
-def test_registry_holds_the_three_kinds_in_encoding_order():
-    assert list(FAULT_KINDS) == ["stuck", "free", "weak"]
+def test_registry_holds_the_kinds_in_encoding_order():
+    assert list(FAULT_KINDS) == ["stuck", "free", "weak", "offset"]
     fault = parse_faults(["FL_knee=1.8", "HR_hip=weak:0.3", "FR_ab=free"])
     by_joint = sorted(fault.specs(), key=lambda s: JOINT_NAMES.index(s.split("=")[0]))
     assert Fault.from_arrays(*fault.to_arrays()).specs() == by_joint  # the reset-tensordict encoding
@@ -61,6 +61,29 @@ def test_weak_motor_never_exceeds_its_cut_limit(fraction):
     assert peak_weak == pytest.approx(cut)  # it saturates at the cut limit, so the check bites
     assert peak_healthy > cut  # the same joint on the other side is not limited
     sim.close()
+
+
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_an_encoder_offset_reports_the_true_angle_plus_it_and_the_pd_holds_the_joint_off_by_it(engine):
+    from pipeline.world.sim import make_sim
+
+    robot = make_robot("a1")
+    knee = JOINT_NAMES.index("HR_knee")
+    read = {}
+    for offset in (0.0, 0.15):
+        sim = make_sim(robot, SimConfig(engine=engine))
+        fault = parse_faults([f"HR_knee=offset:{offset}"]) if offset else Fault()
+        state = sim.reset(fault)
+        for _ in range(25):  # hold the standing pose for half a second
+            state = sim.step(np.asarray(robot.standing_pose))
+        true = robot.joint_sign[knee] * sim._joint_state()[0][knee]
+        read[offset] = (state[keys.JOINT_POS][knee], true)
+        sim.close()
+    (seen0, true0), (seen1, true1) = read[0.0], read[0.15]
+    assert seen1 - true1 == pytest.approx(0.15, abs=1e-9) and seen0 == pytest.approx(true0, abs=1e-12)
+    # Held at the command minus the offset (the knee's sag under the body's weight differs a little
+    # at the other angle), while it reports about the healthy angle.
+    assert true1 == pytest.approx(true0 - 0.15, abs=0.05) and seen1 == pytest.approx(seen0, abs=0.05)
 
 
 def test_a_joint_locked_before_swings_free_in_the_next_episode():
@@ -157,7 +180,7 @@ def test_every_trainable_kind_draws_inside_its_own_range():
 
     from pipeline.world.faults import FAULT_KINDS, task_fault, trainable_kinds
 
-    assert set(trainable_kinds()) == {"stuck", "free", "weak"}
+    assert set(trainable_kinds()) == {"stuck", "free", "weak", "offset"}
     rng = np.random.default_rng(0)
     for name in trainable_kinds():
         for level in range(5):

@@ -28,6 +28,7 @@ VALUES = {
     "stuck": stuck_angle,
     "free": lambda joint: st.just(0.0),  # no value: the kind keeps 0.0
     "weak": lambda joint: st.floats(0.0, 1.0, exclude_min=True),  # a torque fraction in (0, 1]
+    "offset": lambda joint: st.floats(-0.5, 0.5, allow_nan=False),  # an encoder offset (rad)
 }
 """A valid value of each registered kind for a joint. A kind added to the registry without an
 entry here fails ``test_every_registered_kind_has_a_value_strategy`` rather than going untested."""
