@@ -275,7 +275,8 @@ def test_a_fault_kind_that_cannot_train_is_one_error_line(tmp_path, monkeypatch,
     code, _, err = run_cli(recipe.cli, ["--preset", "smoke", "--fault-kind", "rusty", "--runs-dir",
                                         str(tmp_path)], monkeypatch, capsys)
     assert code == 2
-    assert err.strip().splitlines() == ["error: unknown fault_kind 'rusty'; valid choices: stuck, free, weak, offset"]
+    assert err.strip().splitlines() == [
+        "error: unknown fault_kind 'rusty'; valid choices: stuck, free, weak, offset"]
     assert not any(tmp_path.iterdir())
 
 
