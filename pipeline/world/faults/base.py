@@ -43,6 +43,19 @@ NUM_LEVELS = 5
 """Curriculum levels (Table IV): level k during the k-th fifth of training, for every kind."""
 
 
+def check_level(level: int) -> None:
+    if not 0 <= level < NUM_LEVELS:
+        raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
+
+
+def level_range(per_level, level: int) -> tuple[float, float]:
+    """A kind's training range at ``level`` as (low, high), from a table with one entry per level:
+    a fixed value (low == high) or a (low, high) pair, as Table IV writes its angles."""
+    check_level(level)
+    v = per_level[level]
+    return (v, v) if isinstance(v, float) else v
+
+
 class FaultKind:
     """One way a joint's motor fails. A new kind is a subclass in its own file plus a
     ``FAULT_KINDS`` entry; the sim, the env, ``FaultInjection``, the gymnasium env and
@@ -73,8 +86,7 @@ class FaultKind:
 
     def training_value(self, joint: str, level: int, rng: np.random.Generator) -> float:
         """A training episode's value: uniform over ``training_range`` (no draw when fixed)."""
-        if not 0 <= level < NUM_LEVELS:
-            raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
+        check_level(level)
         bounds = self.training_range(joint, level)
         if bounds is None:
             raise FaultError(f"fault kind {self.name!r} declares no training range; valid: a kind "

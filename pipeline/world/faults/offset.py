@@ -8,7 +8,7 @@ over time shows it (a hidden fault for the experiments of issue 58).
 
 from __future__ import annotations
 
-from pipeline.world.faults.base import NUM_LEVELS, Actuation, FaultError, FaultKind, finite_number
+from pipeline.world.faults.base import Actuation, FaultError, FaultKind, finite_number, level_range
 from pipeline.world.robots import RobotSpec
 
 MAX_OFFSET = 0.5
@@ -31,10 +31,7 @@ class Offset(FaultKind):
                              f"{MAX_OFFSET} rad (e.g. offset:0.1)")
 
     def training_range(self, joint: str, level: int) -> tuple[float, float]:
-        if not 0 <= level < NUM_LEVELS:
-            raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
-        v = TRAINING_OFFSETS[level]
-        return (v, v) if isinstance(v, float) else v
+        return level_range(TRAINING_OFFSETS, level)
 
     def apply(self, actuation: Actuation, index: int, value: float) -> None:
         actuation.angle_offset[index] += value

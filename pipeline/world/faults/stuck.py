@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pipeline.world.faults.base import NUM_LEVELS, Actuation, FaultError, FaultKind, finite_number
+from pipeline.world.faults.base import Actuation, FaultError, FaultKind, finite_number, level_range
 from pipeline.world.robots import JOINT_NAMES, RobotSpec
 
 # Table IV: per joint kind and level, a fixed angle or a (low, high) range.
@@ -15,10 +15,7 @@ CURRICULUM = {
 
 def curriculum_range(joint: str, level: int) -> tuple[float, float]:
     """Table IV's stuck angles of ``joint`` at ``level`` as (low, high)."""
-    if not 0 <= level < NUM_LEVELS:
-        raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
-    v = CURRICULUM[joint.split("_")[1]][level]
-    return (v, v) if isinstance(v, float) else v
+    return level_range(CURRICULUM[joint.split("_")[1]], level)
 
 
 class Stuck(FaultKind):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pipeline.world.faults.base import NUM_LEVELS, Actuation, FaultError, FaultKind, finite_number
+from pipeline.world.faults.base import Actuation, FaultError, FaultKind, finite_number, level_range
 from pipeline.world.robots import RobotSpec
 
 TRAINING_FRACTIONS = (0.5, (0.4, 0.6), (0.3, 0.6), (0.2, 0.6), (0.1, 0.6))
@@ -24,10 +24,7 @@ class Weak(FaultKind):
                              "at most 1 (e.g. weak:0.3)")
 
     def training_range(self, joint: str, level: int) -> tuple[float, float]:
-        if not 0 <= level < NUM_LEVELS:
-            raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
-        v = TRAINING_FRACTIONS[level]
-        return (v, v) if isinstance(v, float) else v
+        return level_range(TRAINING_FRACTIONS, level)
 
     def apply(self, actuation: Actuation, index: int, value: float) -> None:
         actuation.torque_limit[index] *= value
