@@ -9,11 +9,10 @@ Interleaved rounds, each arm's best kept: what the critic study's wall times per
 
 from __future__ import annotations
 
-import time
-
 import torch
 
 from pipeline.benchmarks.limit import SETTINGS, make_step
+from pipeline.benchmarks.timing import interleaved_rounds
 from pipeline.learn.critic_forms import CRITIC_FORMS, critic_nets
 
 ENCODER = {True: "with the encoder", False: "no encoder"}
@@ -32,13 +31,7 @@ def bench_critics(*, steps: int = 10, rounds: int = 5, num_critics: int = 10, cr
     for fn in arms.values():
         for _ in range(3):
             fn()  # warm-up
-    times: dict[tuple, list[float]] = {arm: [] for arm in arms}
-    for _ in range(rounds):
-        for arm, fn in arms.items():
-            start = time.perf_counter()
-            for _ in range(steps):
-                fn()
-            times[arm].append((time.perf_counter() - start) / steps)
+    times = interleaved_rounds(arms, rounds=rounds, steps=steps)
     rows = []
     for (name, use_context), ts in times.items():
         ms = 1e3 * min(ts)

@@ -26,6 +26,7 @@ from torch.profiler import ProfilerActivity, profile
 from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils.flop_counter import flop_registry
 
+from pipeline.benchmarks.timing import interleaved_rounds
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
 from pipeline.learn.losses import make_optimizer
@@ -194,14 +195,8 @@ def bench_settings(settings: dict[str, Setting] = SETTINGS, *, steps: int = 10, 
                      "gemm_calls": len(calls),
                      "peak_gflops": {"fp32": gemm_peak(calls, torch.float32, reps=gemm_reps),
                                      "bf16": gemm_peak(calls, torch.bfloat16, reps=gemm_reps)}}
-    times: dict[str, list[float]] = {name: [] for name in settings}
-    for _ in range(rounds):
-        for name, fn in steps_by_name.items():
-            torch.set_num_threads(settings[name].threads)
-            start = time.perf_counter()
-            for _ in range(steps):
-                fn()
-            times[name].append((time.perf_counter() - start) / steps)
+    times = interleaved_rounds(steps_by_name, rounds=rounds, steps=steps,
+                               before=lambda name: torch.set_num_threads(settings[name].threads))
     for name, fn in steps_by_name.items():
         torch.set_num_threads(settings[name].threads)
         row = out[name]

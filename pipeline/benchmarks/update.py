@@ -21,6 +21,7 @@ from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils._pytree import tree_map
 from torch.utils.flop_counter import flop_registry
 
+from pipeline.benchmarks.timing import interleaved_rounds
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
 from pipeline.learn.losses import make_optimizer
@@ -166,13 +167,7 @@ def bench_update(*, tasks: int = 4, batch: int = 256, context: int = 64, steps: 
             fn()  # warm-up (and compilation)
         warmup_s[name] = time.perf_counter() - start
     flops = {name: _flops(fn) for name, fn in sides.items() if name != "project_compiled"}
-    times = {name: [] for name in sides}
-    for _ in range(rounds):
-        for name, fn in sides.items():
-            start = time.perf_counter()
-            for _ in range(steps):
-                fn()
-            times[name].append((time.perf_counter() - start) / steps)
+    times = interleaved_rounds(sides, rounds=rounds, steps=steps)
     best = {k: min(v) for k, v in times.items()}
     out = {"tasks": tasks, "batch_size": batch, "context_batch_size": context, "steps_per_round": steps,
            "rounds": rounds, "torch_threads": torch.get_num_threads(), "all_s": times,
