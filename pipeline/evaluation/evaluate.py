@@ -109,6 +109,12 @@ def evaluated_splits(results: dict) -> list[str]:
     return [*results["splits"], *([VALIDATION] if VALIDATION in results else [])]
 
 
+def fig3_records(results: dict) -> list[dict]:
+    """The records of Fig. 3's splits (what its figures and the console's cell table show): the
+    validation split's are the training joints at other angles."""
+    return [r for r in results["records"] if r["split"] in results["splits"]]
+
+
 def split_cells(results: dict, split: str) -> list[tuple[str, str]]:
     """A split's (task, case) cells in a fixed order: its tasks at Fig. 3's cases, the validation
     split's tasks at its own cases."""
@@ -142,8 +148,7 @@ def format_table(results: dict, run_dir: str | None = None) -> str:
     """The console's short table: MELV per task and case for each method (one row per task), the
     split means of MELV and MERP, the gain over Ref-Only, the recognizer, and where the run is."""
     methods = list(dict.fromkeys([BASELINE, results.get("method", BASELINE)]))
-    # Cells of Fig. 3's splits; the validation split shows its means below, not its cells.
-    shown = [r for r in results["records"] if r["split"] in results["splits"]]
+    shown = fig3_records(results)  # the validation split shows its means below, not its cells
     cases = list(dict.fromkeys(r["case"] for r in shown))
     cell = {(r["split"], r["task"], r["case"], r["method"]): r["MELV"] for r in shown}
     tasks = list(dict.fromkeys((r["split"], r["task"]) for r in shown))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from pipeline.evaluation.evaluate import fig3_records
 from pipeline.evaluation.methods import method_order
 from pipeline.evaluation.plots import plot_fig3
 
@@ -12,8 +13,7 @@ FILE = "fig3_bars.png"
 
 def draw(comparison, out_dir: str) -> str:
     result = comparison.result
-    records = [r for r in result["records"] if r["split"] in result["splits"]]  # Fig. 3's cells only
-    plot_fig3({"records": records, "cases": result["cases"], "splits": result["splits"]},
+    plot_fig3({"records": fig3_records(result), "cases": result["cases"], "splits": result["splits"]},
               os.path.join(out_dir, FILE), "Methods over training seeds: median, min-max bars",
               methods=method_order(result["methods"]))
     return FILE

@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from pipeline.evaluation.evaluate import fig3_records  # noqa: E402
 from pipeline.evaluation.methods import LEGEND_COLUMNS, method_color, method_order  # noqa: E402
 
 FILE = "fig6_boxes.png"
@@ -52,7 +53,5 @@ def plot_boxes(records: list[dict], splits: dict, path: str) -> None:
 
 
 def draw(comparison, out_dir: str) -> str:
-    # Fig. 3's cells only: the validation split's are the training joints at other angles.
-    records = [r for r in comparison.result["records"] if r["split"] in comparison.result["splits"]]
-    plot_boxes(records, comparison.result["splits"], os.path.join(out_dir, FILE))
+    plot_boxes(fig3_records(comparison.result), comparison.result["splits"], os.path.join(out_dir, FILE))
     return FILE
