@@ -43,7 +43,7 @@ from pipeline.cli.args import (
     check_onset,
     selection_from_args,
 )
-from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, run_deploy
+from pipeline.deployment.loop import CONTROL_HZ, OnnxPolicy, check_selection, run_deploy
 from pipeline.deployment.realtime import RealtimeClock, raise_priority
 from pipeline.evaluation.records import project_relative, write_outputs
 from pipeline.evaluation.video import check_video_path, write_video
@@ -107,11 +107,8 @@ def main(argv: list[str] | None = None) -> int:
         check_video_path(args.video)
         if args.no_adapt and args.selection == "online":
             raise CliError("--no-adapt keeps z = 0 and the leg FL, --selection online reads them; valid: one")
-        if args.selection == "online" and not policy.selection_module:
-            raise CliError(f"{args.onnx} holds a policy without a selection module "
-                           f"({policy.config.get('method')}); valid: --selection once, which keeps z = 0 "
-                           "and the reference leg FL for it")
         online = selection_from_args(args)
+        check_selection(policy, online)
     except BAD_INPUT as err:
         return fail(err)
     sim = SimConfig(sim_hz=float(args.sim_hz), action_repeat=int(args.sim_hz // CONTROL_HZ),

@@ -107,6 +107,14 @@ class OnnxPolicy:
         return self.sessions["recognizer"].run(None, {"z": z[None].astype(np.float32)})[0][0]
 
 
+def check_selection(policy: OnnxPolicy, online) -> None:
+    """``BadInput`` when the online selection module is asked of a policy without a selection module."""
+    if online is not None and not policy.selection_module:
+        raise BadInput(f"this policy ({policy.config.get('method')}) has no selection module (deploy.json: "
+                       "selection_module false); valid: --selection once, which keeps z = 0 and the "
+                       "reference leg FL for it")
+
+
 def state_vector(state: dict) -> np.ndarray:
     return np.concatenate([np.asarray(state[k], dtype=np.float32).reshape(-1) for k, _ in keys.STATE_LAYOUT])
 
@@ -124,9 +132,7 @@ def run_deploy(policy: OnnxPolicy, robot, fault: Fault, env_config: EnvConfig, *
     without it the loop runs as fast as it can. The action means what ``deploy.json`` says
     (``ACTION_MEANINGS``); a policy without a selection module keeps z = 0 and its first
     reference leg (no Algorithm 2, no online module), as in its evaluation."""
-    if online is not None and not policy.selection_module:
-        raise BadInput("this policy has no selection module (deploy.json: selection_module false); "
-                       "valid: --selection once, which keeps z = 0 and the reference leg FL for it")
+    check_selection(policy, online)
     adapt = adapt and policy.selection_module
     # The ramp to the motor rate is the sim's own (``command_ramp``), so a policy trained
     # with it sees the same command path here.

@@ -269,6 +269,15 @@ def test_bad_onset_or_selection_flags_of_the_deploy_loop(exported, tmp_path, cap
     assert "online selection hold 0" in hold
 
 
+def test_online_selection_for_a_policy_without_a_selection_module_is_one_line(tmp_path, capsys):
+    _checkpoint(tmp_path / "last.pt", use_context=False)
+    export(str(tmp_path / "last.pt"), str(tmp_path / "onnx"))
+    err = _bad(tmp_path, ["--onnx", str(tmp_path / "onnx"), "--selection", "online"], capsys)
+    assert "has no selection module" in err and "valid: --selection once" in err
+    with pytest.raises(loop.BadInput, match="has no selection module"):  # the library refuses it too
+        loop.check_selection(loop.OnnxPolicy(str(tmp_path / "onnx")), object())
+
+
 def test_deploy_cli_online_with_onset_writes_the_modules_record(exported, tmp_path):
     from pipeline import deploy
 
