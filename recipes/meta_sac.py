@@ -41,11 +41,11 @@ from pipeline.evaluation.plots import plot_learning_curves
 from pipeline.evaluation.run_report import finish_run
 from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts
 from pipeline.learn.agent import Agent
+from pipeline.learn.algorithms import make_algorithm
 from pipeline.learn.background import BackgroundJobs, can_ship
 from pipeline.learn.buffers import TaskBuffers
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot
 from pipeline.learn.collection import make_rounds, round_stats
-from pipeline.learn.losses import make_loss, make_optimizer
 from pipeline.learn.run_log import MetricLog, RunClock
 from pipeline.learn.run_setup import (
     TrainConfig,
@@ -56,7 +56,6 @@ from pipeline.learn.run_setup import (
 from pipeline.learn.runspec import RunSpec
 from pipeline.learn.tasks import task_splits, training_tasks
 from pipeline.learn.threads import LearnerThreads
-from pipeline.learn.update import make_update_step
 from pipeline.learn.validation import (
     COLLECTED_RECOGNIZER_CONTEXTS,
     NON_NEGATIVE,
@@ -339,18 +338,16 @@ def main(cfg: Config) -> dict:
     legs = torch.tensor([LEGS.index(task_leg(t)) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 
-    # Modules, loss and optimizer.
+    # Modules, then the algorithm (``--loss``: its loss, optimizer, update step, exploration policy).
     spec = RunSpec(dataclasses.asdict(cfg))
     agent = Agent(spec.agent_config())
-    loss = make_loss(cfg, agent)
-    target_updater = loss.target_updater(cfg.tau)
-    optimizer = make_optimizer(loss, agent.actor, lr=cfg.lr, actor_lr=cfg.actor_lr, adam=cfg.adam)
-    update = make_update_step(loss, optimizer, target_updater, compile=cfg.compile, precision=cfg.precision)
+    algorithm = make_algorithm(cfg, agent)
 
     # Per-task buffers and the round source: the collector with z first, then the actor.
     buffers = TaskBuffers(n, capacity=cfg.buffer_size, context_capacity=cfg.context_capacity,
                           batch_size=cfg.batch_size, context_batch_size=cfg.context_batch_size)
-    source = make_rounds(cfg.collector, share_env, agent, num_robots=n, num_workers=cfg.num_workers,
+    source = make_rounds(cfg.collector, share_env, agent, algorithm.exploration_policy(), num_robots=n,
+                         num_workers=cfg.num_workers,
                          steps_per_phase=cfg.steps_per_phase, context_batch_size=cfg.context_batch_size,
                          use_context=cfg.use_context, switch_prior=cfg.prior_reference == "FL",
                          ref_legs=ref_legs, learner_threads=threads, seed=cfg.seed,
@@ -367,7 +364,7 @@ def main(cfg: Config) -> dict:
                   else None)
 
     log, timer = MetricLog(cfg.logger, run_dir, name, dataclasses.asdict(cfg)), RunClock()
-    parts = {"agent": agent, "loss": loss, "optimizer": optimizer, "buffers": buffers}
+    parts = {"agent": agent, "buffers": buffers, "algorithm": algorithm}
     if recognizer_store is not None:
         parts["recognizer_contexts"] = recognizer_store
     frames, rounds, updates = (restore(state, parts, faults=source.curriculum, log=log, timer=timer)
@@ -436,7 +433,8 @@ def main(cfg: Config) -> dict:
                         extra["recognizer_context"], extra["recognizer_legs"] = recognizer_store.sample(
                             cfg.adaptation_contexts_per_step or cfg.adaptation_contexts_per_task)
                         extra["recognizer_with_tasks"] = cfg.recognizer_contexts == "both"
-                    losses = update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates, **extra)
+                    losses = algorithm.update(batch, context, legs, actor=updates >= cfg.actor_warmup_updates,
+                                              **extra)
                     learner.step_done()
                     updates += 1
             owed -= int(owed)

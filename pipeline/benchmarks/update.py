@@ -24,9 +24,8 @@ from torch.utils.flop_counter import flop_registry
 from pipeline.benchmarks.timing import interleaved_rounds
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
-from pipeline.learn.losses import make_optimizer
 from pipeline.learn.meta_sac import MetaSACLoss
-from pipeline.learn.update import make_update_step
+from pipeline.learn.update import make_optimizer, make_update_step
 
 
 def _mlp(sizes: list[int]) -> nn.Sequential:

@@ -25,8 +25,8 @@ class Method:
     residual: str
     """What the action means: a key of ``pipeline.envs.stack.RESIDUALS``."""
     loss: str | None
-    """A key of ``pipeline.learn.losses.LOSSES``; None for a method that does not learn
-    (Ref-Only) or learns with its recipe's own loss (DT: TorchRL's ``DTLoss``; the
+    """An algorithm of ``pipeline.learn.algorithms`` (its ``--loss`` name); None for a method
+    that does not learn (Ref-Only) or learns with its recipe's own loss (DT: TorchRL's ``DTLoss``; the
     model-based methods: their dynamics model's, ``pipeline.learn.mbrl.learners``)."""
     color: str
     """Its colour in every comparison plot (a matplotlib colour)."""

@@ -30,10 +30,14 @@ def set_rng_state(state: dict) -> None:
 
 
 def snapshot(parts: dict, counters: dict, *, faults, log: MetricLog, timer: RunClock, **extra) -> dict:
-    """A checkpoint's payload: each part's ``state_dict`` (agent, loss, optimizer, buffers),
+    """A checkpoint's payload: each part's ``state_dict`` (agent, buffers; an algorithm's
+    ``STATE_KEYS`` entries, loss and optimizer, each at the top level as before the interface),
     the counters, the curriculum and its RNG, the global RNGs, the metric history and the
     time spent so far."""
-    return {**{k: part.state_dict() for k, part in parts.items()}, **counters, **extra,
+    states = {}
+    for k, part in parts.items():  # an algorithm's entries (loss, optimizer) sit at the top level
+        states.update(part.state_dict() if hasattr(part, "STATE_KEYS") else {k: part.state_dict()})
+    return {**states, **counters, **extra,
             "fault_rng": faults.rng.bit_generator.state, "level": faults.level, "rng": rng_state(),
             "history": dict(log.history), "timer": dict(timer.totals)}
 
@@ -42,7 +46,8 @@ def restore(state: dict, parts: dict, *, faults, log: MetricLog, timer: RunClock
     """Load a ``snapshot`` into the parts; returns (frames, rounds, updates). Checkpoints
     written before the timer was saved restart the time totals from zero."""
     for k, part in parts.items():
-        part.load_state_dict(state[k])
+        keys = getattr(part, "STATE_KEYS", None)
+        part.load_state_dict({key: state[key] for key in keys} if keys else state[k])
     faults.rng.bit_generator.state = state["fault_rng"]
     set_rng_state(state["rng"])
     log.history.update({k: list(v) for k, v in state["history"].items()})

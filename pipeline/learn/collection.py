@@ -52,7 +52,8 @@ class SyncRounds:
     each robot's own (``ref_legs``) during the posterior phase.
     """
 
-    def __init__(self, env, agent, *, num_robots: int, steps: int, latent_dim: int, use_context: bool,
+    def __init__(self, env, agent, policy=None, *, num_robots: int, steps: int, latent_dim: int,
+                 use_context: bool,
                  context_batch_size: int, switch_prior: bool = False, ref_legs: list[str] | None = None,
                  context_phases: str = "both"):
         self.agent, self.n = agent, num_robots
@@ -62,7 +63,7 @@ class SyncRounds:
         self.switch_prior, self.ref_legs = switch_prior, ref_legs
         self.curriculum, self.rag = find_transform(env, FaultInjection), find_rag(env)
         self.z_source = ZSource(num_robots, latent_dim)
-        policy = TensorDictSequential(self.z_source, agent.actor)
+        policy = TensorDictSequential(self.z_source, agent.actor if policy is None else policy)
         self.collector = make_collector(env, policy, num_robots, steps)
         self._batches = iter(self.collector)
 
@@ -120,25 +121,27 @@ MultiAsyncCollector, rounds in worker processes while the learner updates; ``ray
 same on Ray actors (TorchRL's RayCollector), on a local instance or a cluster."""
 
 
-def make_rounds(kind: str, make_share_env, agent, *, num_robots: int, num_workers: int = 1,
+def make_rounds(kind: str, make_share_env, agent, policy=None, *, num_robots: int, num_workers: int = 1,
                 steps_per_phase: int, context_batch_size: int, use_context: bool,
                 switch_prior: bool = False, ref_legs: list[str] | None = None,
                 learner_threads: int = 1, seed: int = 0, ray_address: str | None = None,
                 latent_draw: str = "phase", context_phases: str = "both"):
     """The round source of collector ``kind`` (one of ``COLLECTORS``); ``make_share_env(share)``
-    builds the env of a ``range`` of robots. ``latent_draw`` and ``context_phases``:
+    builds the env of a ``range`` of robots; ``policy`` is what acts after the z source (an
+    algorithm's exploration policy; None: the agent's sampling actor). ``latent_draw`` and ``context_phases``:
     ``pipeline.learn.round`` (``step`` needs workers: the sync loop runs phase by phase)."""
     latent_dim = agent.config.latent_dim
     if kind == "sync":
         if latent_draw != "phase":
             raise ValueError(f"latent_draw {latent_draw} needs a worker collector; valid: multiprocess, ray")
-        return SyncRounds(make_share_env(range(num_robots)), agent, num_robots=num_robots,
+        return SyncRounds(make_share_env(range(num_robots)), agent, policy, num_robots=num_robots,
                           steps=steps_per_phase, latent_dim=latent_dim, use_context=use_context,
                           context_batch_size=context_batch_size, switch_prior=switch_prior,
                           ref_legs=ref_legs, context_phases=context_phases)
     from pipeline.learn.workers import WorkerRounds  # multiprocessing and Ray load only when asked for
 
-    return WorkerRounds(kind, make_share_env, agent.actor, agent.encoder, num_robots=num_robots,
+    return WorkerRounds(kind, make_share_env, agent.actor if policy is None else policy, agent.encoder,
+                        num_robots=num_robots,
                         num_workers=num_workers, steps_per_phase=steps_per_phase,
                         context_batch_size=context_batch_size, latent_dim=latent_dim,
                         use_context=use_context, learner_threads=learner_threads, seed=seed,

@@ -1,4 +1,5 @@
-"""One gradient step of any registered loss: objective, backward, Adam, target update.
+"""One gradient step of any registered loss (objective, backward, Adam, target update), and the
+optimizer every loss trains with.
 
 ``compile=True`` runs the objective (the loss modules' forward and the sum of its terms)
 through ``torch.compile``; backward and Adam stay eager. ``precision`` bf16 runs that forward
@@ -22,10 +23,22 @@ ADAM_KINDS = ("default", "foreach", "fused")
 committed results before the throughput work used), multi-tensor (foreach) or one fused kernel."""
 
 
+def make_optimizer(loss: torch.nn.Module, actor: torch.nn.Module, *, lr: float,
+                   actor_lr: float, adam: str = "default") -> torch.optim.Adam:
+    """One Adam over every loss parameter: the actor's at ``actor_lr``, the rest at ``lr``;
+    ``adam`` picks the implementation (``ADAM_KINDS``)."""
+    actor_ids = {id(p) for p in actor.parameters()}
+    return torch.optim.Adam([
+        {"params": [p for p in loss.parameters() if id(p) in actor_ids], "lr": actor_lr},
+        {"params": [p for p in loss.parameters() if id(p) not in actor_ids], "lr": lr}],
+        foreach=True if adam == "foreach" else None, fused=True if adam == "fused" else None)
+
+
 def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, target_updater, *,
                      compile: bool = False, precision: str = "fp32") -> Callable[..., TensorDictBase]:
-    """``step(batch, context, legs, actor=True, **extra) -> losses``; ``actor=False`` is the critic
-    warm-up; ``extra`` goes to the loss (meta-SAC's ``recognizer_context`` and ``recognizer_legs``)."""
+    """``step(batch, context, legs, actor=True, targets=True, **extra) -> losses``; ``actor=False``
+    leaves the actor's terms out (the critic warm-up, TD3's delayed steps), ``targets=False`` the
+    target nets where they are; ``extra`` goes to the loss (meta-SAC's ``recognizer_context``)."""
 
     def objective(batch, context, legs, actor: bool, extra: dict):
         with autocast(precision):
@@ -34,14 +47,16 @@ def make_update_step(loss: torch.nn.Module, optimizer: torch.optim.Optimizer, ta
 
     forward = torch.compile(objective) if compile else objective
 
-    def step(batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor, actor: bool = True, **extra):
+    def step(batch: TensorDictBase, context: torch.Tensor, legs: torch.Tensor, actor: bool = True,
+             targets: bool = True, **extra):
         total, losses = forward(batch, context, legs, actor, extra)
         optimizer.zero_grad()
         total.backward()
         with record_function("optimizer"):
             optimizer.step()
-        with record_function("target_nets"):
-            target_updater.step()
+        if targets:
+            with record_function("target_nets"):
+                target_updater.step()
         return losses
 
     return step

@@ -112,9 +112,9 @@ def validate_config(cfg) -> None:
     # Imported here: evaluation and rollouts read configs without loading the loss modules.
     from modules.context_encoder import ENCODER_INPUTS
     from pipeline.envs.stack import RESIDUALS
+    from pipeline.learn.algorithms import algorithm_class, algorithms
     from pipeline.learn.collection import COLLECTORS
     from pipeline.learn.critic_forms import CRITIC_FORMS
-    from pipeline.learn.losses import LOSSES
     from pipeline.learn.meta_sac import LOSS_REDUCTIONS
     from pipeline.learn.precision import PRECISIONS
     from pipeline.learn.round import CONTEXT_PHASES, LATENT_DRAWS
@@ -124,7 +124,7 @@ def validate_config(cfg) -> None:
 
     check_numbers(cfg)
     check_choices(cfg, {"task_sampling": ("per_robot", "random"),
-                        "residual": tuple(RESIDUALS), "loss": tuple(LOSSES), "experiment": TASK_SETS,
+                        "residual": tuple(RESIDUALS), "loss": tuple(algorithms()), "experiment": TASK_SETS,
                         "logger": LOGGERS, "prior_reference": ("safe", "FL"),
                         "encoder_inputs": ENCODER_INPUTS, "loss_reductions": LOSS_REDUCTIONS,
                         "collector": COLLECTORS, "adam": ADAM_KINDS, "terrain": TERRAINS,
@@ -134,11 +134,10 @@ def validate_config(cfg) -> None:
                         "adaptation_contexts_where": ("learner", "background")})
     if hasattr(cfg, "train_tasks"):
         training_tasks(cfg.experiment, cfg.train_tasks)
-    if getattr(cfg, "loss", None) == "redq" and cfg.use_context:
-        raise ConfigError("loss redq has no context encoder; valid: --no-use-context with --loss redq")
+    if hasattr(cfg, "loss"):
+        algorithm_class(cfg.loss).check_config(cfg)  # what the algorithm itself cannot train
     form = CRITIC_FORMS.get(getattr(cfg, "critic", None))
-    ensemble = getattr(cfg, "loss", None) == "redq" or (form is not None and form.ensemble)
-    if ensemble and cfg.critic_subset > cfg.num_critics:
+    if form is not None and form.ensemble and cfg.critic_subset > cfg.num_critics:
         raise ConfigError(f"critic-subset {cfg.critic_subset} is more than num-critics {cfg.num_critics}; "
                           "valid: critic-subset <= num-critics")
     prior_fl = getattr(cfg, "prior_reference", "safe") == "FL"

@@ -37,14 +37,14 @@ _load = _variant
 def test_every_recipe_registers_its_own_method_and_the_registry_finds_it():
     from pipeline.envs.stack import RESIDUALS
     from pipeline.evaluation.methods import by_recipe, recipe_names
-    from pipeline.learn.losses import LOSSES
+    from pipeline.learn.algorithms import algorithms
     from pipeline.learn.run_setup import RunConfig
 
     assert sorted(recipe_names()) == RECIPES  # discovered from recipes/, no list kept by hand
     for recipe in RECIPES:
         module, method = _load(recipe), by_recipe()[recipe]
         assert module.METHOD == method and module.Config().method == method.label, recipe
-        assert method.residual in RESIDUALS and (method.loss is None or method.loss in LOSSES), recipe
+        assert method.residual in RESIDUALS and (method.loss is None or method.loss in algorithms()), recipe
         assert hasattr(module, "PRESETS") and hasattr(module, "main"), recipe
         assert issubclass(module.Config, RunConfig), recipe  # the common fields have one home
     assert recipe_names()[:2] == ("ref_only", "meta_sac")  # the order of every table
@@ -152,7 +152,7 @@ def test_redq_trains_the_shared_actor():
     from tensordict import TensorDict
 
     from pipeline.learn.agent import Agent, AgentConfig
-    from pipeline.learn.redq import REDQAgentLoss
+    from pipeline.learn.algorithms.redq import REDQAgentLoss
 
     torch.manual_seed(0)
     agent = Agent(AgentConfig(actor_hidden=(16,), critic_hidden=(16,), encoder_hidden=(8,),
@@ -184,14 +184,14 @@ def test_redq_recipes_build_the_ensemble_their_config_records(recipe):
     import importlib
 
     from pipeline.learn.agent import Agent, AgentConfig
-    from pipeline.learn.losses import make_loss
+    from pipeline.learn.algorithms import make_algorithm
     from pipeline.learn.validation import ConfigError, validate_config
 
     cfg = importlib.import_module(f"recipes.{recipe}").Config()
     assert (cfg.num_critics, cfg.critic_subset) == (10, 2)
     agent = Agent(AgentConfig(actor_hidden=(16,), critic_hidden=(16,), encoder_hidden=(8,),
                               recognizer_hidden=(8,)))
-    redq = make_loss(cfg, agent).redq
+    redq = make_algorithm(cfg, agent).loss.redq
     assert (redq.num_qvalue_nets, redq.sub_sample_len) == (10, 2)
     cfg.critic_subset = 11
     with pytest.raises(ConfigError, match="critic-subset 11 is more than num-critics 10"):

@@ -6,10 +6,9 @@ import torch
 
 from pipeline.benchmarks.limit import QUICK, quick_batch
 from pipeline.learn.agent import Agent
-from pipeline.learn.losses import make_optimizer
 from pipeline.learn.meta_sac import MetaSACLoss
 from pipeline.learn.precision import autocast
-from pipeline.learn.update import make_update_step
+from pipeline.learn.update import make_optimizer, make_update_step
 
 
 def _step(precision: str):

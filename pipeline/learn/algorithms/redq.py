@@ -28,8 +28,10 @@ from torch import nn
 from torchrl.modules import ProbabilisticActor, TanhNormal
 from torchrl.objectives import REDQLoss, SoftUpdate
 
+from pipeline.learn.algorithms import Algorithm, register
 from pipeline.world import keys
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+from pipeline.world.errors import ConfigError
 
 
 class _IgnoresCriticObservation(nn.Module):
@@ -83,3 +85,23 @@ class REDQAgentLoss(nn.Module):
         return TensorDict({"loss_qvalue": out["loss_qvalue"], "loss_actor": out["loss_actor"],
                            "loss_alpha": out["loss_alpha"], "alpha": out["alpha"],
                            "entropy": out["entropy"]}, batch_size=[])
+
+
+@register
+class REDQ(Algorithm):
+    name = "redq"
+    trains_context = False
+
+    @classmethod
+    def check_config(cls, cfg) -> None:
+        super().check_config(cfg)
+        if cfg.critic_subset > cfg.num_critics:
+            raise ConfigError(f"critic-subset {cfg.critic_subset} is more than num-critics "
+                              f"{cfg.num_critics}; "
+                              "valid: critic-subset <= num-critics")
+
+    def build_loss(self, cfg, agent) -> torch.nn.Module:
+        return REDQAgentLoss(actor=agent.actor, qvalue=agent.qvalue, latent_dim=cfg.latent_dim,
+                             gamma=cfg.gamma, alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha,
+                             action_bound=cfg.residual_bound, reward_scale=cfg.reward_scale,
+                             num_qvalue_nets=cfg.num_critics, sub_sample_len=cfg.critic_subset)
