@@ -80,6 +80,19 @@ class Algorithm:
         self.optimizer.load_state_dict(state["optimizer"])
 
 
+class IgnoresCriticObservation(torch.nn.Module):
+    """An actor core that also lists the critics' clean ``observation`` as an input it ignores:
+    TorchRL's REDQ and TD3 losses keep only the actor's in_keys before they evaluate Q, so
+    without it the critics' input would be dropped (the same core and parameters)."""
+
+    def __init__(self, core: torch.nn.Module):
+        super().__init__()
+        self.core = core  # the name is in checkpoints' keys
+
+    def forward(self, observation_actor, z, observation):
+        return self.core(observation_actor, z)
+
+
 _REGISTERED: dict[str, type[Algorithm]] = {}
 _discovered = False
 

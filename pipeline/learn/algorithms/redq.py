@@ -28,24 +28,15 @@ from torch import nn
 from torchrl.modules import ProbabilisticActor, TanhNormal
 from torchrl.objectives import REDQLoss, SoftUpdate
 
-from pipeline.learn.algorithms import Algorithm, register
+from pipeline.learn.algorithms import Algorithm, IgnoresCriticObservation, register
 from pipeline.world import keys
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.errors import ConfigError
 
 
-class _IgnoresCriticObservation(nn.Module):
-    def __init__(self, core: nn.Module):
-        super().__init__()
-        self.core = core
-
-    def forward(self, observation_actor, z, observation):
-        return self.core(observation_actor, z)
-
-
 def _actor_listing_critic_inputs(actor: ProbabilisticActor, bound: float) -> ProbabilisticActor:
     core = actor.module[0].module  # the ActorCore of modules.actor.make_actor
-    module = TensorDictModule(_IgnoresCriticObservation(core), in_keys=[*actor.module[0].in_keys,
+    module = TensorDictModule(IgnoresCriticObservation(core), in_keys=[*actor.module[0].in_keys,
                               keys.OBSERVATION], out_keys=list(actor.module[0].out_keys))
     return ProbabilisticActor(module, in_keys=[keys.LOC, keys.SCALE], out_keys=[keys.ACTION],
                               distribution_class=TanhNormal,
