@@ -2,10 +2,13 @@
 a micro update moves the parameters, ``state_dict`` round-trips, the exploration policy acts on a
 state inside the residual's bound, and the config check names the algorithm."""
 
+import dataclasses
+
 import pytest
 import torch
 from tensordict import TensorDict
 
+from pipeline.evaluation.methods import methods
 from pipeline.learn.agent import Agent
 from pipeline.learn.algorithms import Algorithm, algorithm_class, algorithms, make_algorithm, register
 from pipeline.learn.buffers import transition_dim
@@ -20,17 +23,17 @@ NAMES = sorted(algorithms())
 
 
 def _config(name: str):
-    context = algorithm_class(name).trains_context
-    argv = ["--preset", "smoke", "--loss", name, "--num-critics", "4", "--adam", "default"]
-    return meta_sac.parse(argv + ([] if context else ["--no-use-context", "--task-sampling", "random"]))
+    """The smoke config of the first recipe that trains with algorithm ``name`` (an algorithm no
+    recipe uses fails here: nothing would run it)."""
+    recipe = next(m for m in methods() if m.loss == name)
+    argv = ["--preset", "smoke", "--num-critics", "4", "--adam", "default"]
+    return meta_sac.parse(argv, recipe.config_class)
 
 
 def _algorithm(name: str, seed: int = 0) -> Algorithm:
     torch.manual_seed(seed)
     cfg = _config(name)
     validate_config(cfg)
-    import dataclasses
-
     return make_algorithm(cfg, Agent(RunSpec(dataclasses.asdict(cfg)).agent_config()))
 
 
