@@ -9,9 +9,9 @@ from pipeline.evaluation.methods import Method, method_color, method_order, regi
 
 
 @dataclass
-class _TD3Config:  # a recipe's config, as far as the registry reads it
-    recipe: str = "td3_like"
-    method: str = "Ref+TD3"
+class _FakeConfig:  # a recipe's config, as far as the registry reads it
+    recipe: str = "fake_like"
+    method: str = "Ref+Fake"
     loss: str = "meta_sac"
 
 
@@ -22,18 +22,18 @@ def registry(monkeypatch):
 
 
 def test_a_method_registered_from_a_test_file_joins_the_order_and_the_colours(registry):
-    td3 = register(Method.of(_TD3Config, color="olive", order=1.5))
-    assert (td3.residual, td3.loss) == ("joint", "meta_sac")  # read from the config, not restated
-    assert method_order(["Ref+TD3", "Ref+FullSAC", "Ref+MetaRL", "Ref-Only"]) == [
-        "Ref-Only", "Ref+MetaRL", "Ref+TD3", "Ref+FullSAC"]
-    assert method_color("Ref+TD3") == "olive" and "td3_like" in methods.recipe_names()
+    fake = register(Method.of(_FakeConfig, color="olive", order=1.5))
+    assert (fake.residual, fake.loss) == ("joint", "meta_sac")  # read from the config, not restated
+    assert method_order(["Ref+Fake", "Ref+FullSAC", "Ref+MetaRL", "Ref-Only"]) == [
+        "Ref-Only", "Ref+MetaRL", "Ref+Fake", "Ref+FullSAC"]
+    assert method_color("Ref+Fake") == "olive" and "fake_like" in methods.recipe_names()
 
 
 def test_registering_the_same_method_twice_is_a_no_op_and_a_clash_is_an_error(registry):
-    register(Method.of(_TD3Config, color="olive", order=1.5))
-    register(Method.of(_TD3Config, color="olive", order=1.5))  # python recipes/x.py, then discovery
-    with pytest.raises(ValueError, match="recipe 'td3_like' registers two methods"):
-        register(Method.of(_TD3Config, color="red", order=1.5))
+    register(Method.of(_FakeConfig, color="olive", order=1.5))
+    register(Method.of(_FakeConfig, color="olive", order=1.5))  # python recipes/x.py, then discovery
+    with pytest.raises(ValueError, match="recipe 'fake_like' registers two methods"):
+        register(Method.of(_FakeConfig, color="red", order=1.5))
     with pytest.raises(ValueError, match="method label 'Ref\\+MetaRL' is taken by recipe 'meta_sac'"):
         register(Method("other", "Ref+MetaRL", "joint", None, "red", 20))
 
