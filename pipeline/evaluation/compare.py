@@ -18,8 +18,9 @@ from tqdm import tqdm
 from pipeline.evaluation.evaluate import BASELINE, evaluated_splits
 from pipeline.evaluation.fairness import describe_mixed
 from pipeline.evaluation.figures import FIGURES, Comparison
-from pipeline.evaluation.methods import method_order
+from pipeline.evaluation.methods import by_recipe, method_order
 from pipeline.evaluation.records import ROOT, project_relative
+from pipeline.learn.runspec import RunSpec
 from pipeline.learn.tasks import VALIDATION
 from pipeline.world.errors import BadInput
 
@@ -36,7 +37,7 @@ def load_run(path: str) -> dict:
             results = json.load(f)
     except ValueError as err:
         raise BadInput(f"run {path}: unreadable JSON ({err})") from None
-    method = results.get("method") or config.get("method") or "Ref+MetaRL"
+    method = results.get("method") or RunSpec(config).method  # RunSpec: old runs' label
     return {"path": path, "name": os.path.basename(os.path.normpath(path)), "config": config,
             "results": results, "method": method}
 
@@ -177,7 +178,8 @@ def job_command(recipe: str, seed: int, preset: str, runs_dir: str, extra: list[
     # By module name (from ROOT), as the method registry imports it: no path into recipes/.
     cmd = [sys.executable, "-m", f"recipes.{recipe}", "--preset", preset,
            "--seed", str(seed), "--run-name", name, "--runs-dir", runs_dir, *extra]
-    if recipe != "ref_only":
+    method = by_recipe().get(recipe)
+    if method is None or method.checkpoint_format is not None:  # a method that learns (not Ref-Only)
         # Runs that share the cores collect in their own process: a worker each would
         # oversubscribe them (the recipes' default, multiprocess, is for one run at a time).
         cmd += ["--logger", "csv"]
