@@ -41,7 +41,7 @@ from pipeline.evaluation.plots import plot_learning_curves
 from pipeline.evaluation.run_report import finish_run
 from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts
 from pipeline.learn.agent import Agent
-from pipeline.learn.algorithms import make_algorithm
+from pipeline.learn.algorithms import algorithm_class, make_algorithm
 from pipeline.learn.background import BackgroundJobs, can_ship
 from pipeline.learn.buffers import TaskBuffers
 from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot
@@ -330,11 +330,13 @@ def main(cfg: Config) -> dict:
     env_cfg = EnvConfig(sim=SimConfig(terrain=cfg.terrain, command_ramp=cfg.command_ramp),
                         episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading,
                         onset_range=onset, onset_fraction=cfg.onset_fraction)
+    oracle = algorithm_class(cfg.loss).knows_the_fault  # it reads the true fault, and its leg
     ref_legs = ([reference_leg_avoiding(task_legs(t)) for t in tasks]
-                if per_robot and cfg.use_context else ["FL"] * n)
+                if per_robot and (cfg.use_context or oracle) else ["FL"] * n)
     share_env = functools.partial(env_for_share, robot=robot, config=env_cfg, tasks=tasks, per_env=per_robot,
                                   ref_legs=ref_legs, seed=cfg.seed, level=0, residual=cfg.residual,
-                                  residual_bound=cfg.residual_bound, fault_kind=cfg.fault_kind)
+                                  residual_bound=cfg.residual_bound, fault_kind=cfg.fault_kind,
+                                  privileged=oracle)
     legs = torch.tensor([LEGS.index(task_leg(t)) for t in tasks] if per_robot else [0] * n)
     robots = tasks if per_robot else [f"robot{i}" for i in range(n)]  # metric names per robot
 

@@ -19,6 +19,7 @@ from pipeline.world.faults import (
     Fault,
     FaultError,
     check_joint,
+    fault_vector_dim,
     task_fault,
     task_joints,
     trainable_kinds,
@@ -38,13 +39,15 @@ class FaultInjection(Transform):
     (``parse_faults(["FL_knee=free"])``). Every output carries ``task_id``, and the
     current faults are in ``self.faults`` (one per robot). A ``keys.CURRICULUM_LEVEL``
     entry in a step's input sets the level (how a worker process follows the learner). Per-step outputs stay
-    lean on purpose: each extra key costs TorchRL time on every step.
+    lean on purpose: each extra key costs TorchRL time on every step. With ``privileged`` every
+    output also carries the true fault's ``keys.FAULT_VECTOR`` (``Fault.vector``), for the oracle.
     """
 
     def __init__(self, *, tasks: Sequence[str | Sequence[str]] = (),
                  fault: Fault | Sequence[Fault] | None = None, level: int = 0, per_env: bool = False,
-                 seed: int | None = None, kind: str = STUCK):
-        super().__init__(in_keys=[], out_keys=[keys.TASK_ID])
+                 seed: int | None = None, kind: str = STUCK, privileged: bool = False):
+        super().__init__(in_keys=[], out_keys=[keys.TASK_ID, *([keys.FAULT_VECTOR] if privileged else [])])
+        self.privileged = privileged
         if fault is None and not tasks:
             raise FaultError("FaultInjection needs a task set or a fixed fault")
         if fault is not None and not isinstance(fault, Fault):
@@ -114,9 +117,15 @@ class FaultInjection(Transform):
     def _task_tensor(self) -> torch.Tensor:
         return torch.from_numpy(self.task_index.copy()).reshape(*self.parent.batch_size, 1)
 
+    def _write(self, out: TensorDictBase) -> TensorDictBase:
+        out.set(keys.TASK_ID, self._task_tensor())
+        if self.privileged:
+            vectors = np.stack([f.vector() for f in self.faults])
+            out.set(keys.FAULT_VECTOR, torch.from_numpy(vectors).reshape(*self.parent.batch_size, -1))
+        return out
+
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        tensordict_reset.set(keys.TASK_ID, self._task_tensor())
-        return tensordict_reset
+        return self._write(tensordict_reset)
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         # In a collection worker the learner's curriculum level arrives with the policy's
@@ -124,10 +133,13 @@ class FaultInjection(Transform):
         level = tensordict.get(keys.CURRICULUM_LEVEL, None)
         if level is not None:
             self.set_level(int(level.reshape(-1)[0]))
-        next_tensordict.set(keys.TASK_ID, self._task_tensor())
-        return next_tensordict
+        return self._write(next_tensordict)
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         observation_spec[keys.TASK_ID] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.int64,
                                               device=observation_spec.device)
+        if self.privileged:
+            observation_spec[keys.FAULT_VECTOR] = Unbounded(
+                shape=(*observation_spec.shape, fault_vector_dim()), dtype=torch.float32,
+                device=observation_spec.device)
         return observation_spec

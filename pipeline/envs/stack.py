@@ -49,8 +49,9 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
              residual: str = "joint", residual_bound: float = DEFAULT_RESIDUAL_BOUND,
              ref_leg: str | Sequence[str] = "FL",
              gait_params: GaitParams | None = None, num_envs: int = 1, seed: int = 0,
-             fault_kind: str = "stuck") -> TransformedEnv:
+             fault_kind: str = "stuck", privileged: bool = False) -> TransformedEnv:
     """The env a policy sees: its action is a residual over the RAG; its state has a noisy copy.
+    ``privileged``: every output also carries the true fault's vector (the oracle's input).
 
     ``fault`` is one fault for every robot or a sequence with one per robot; ``ref_leg``
     is one leg or a sequence with one per robot.
@@ -59,7 +60,7 @@ def make_env(robot: RobotSpec, config: EnvConfig = EnvConfig(), *,
     if fault is None and not tasks:
         fault = Fault()  # healthy robot
     transforms = [FaultInjection(tasks=tasks, fault=fault, level=level, per_env=per_env, seed=seed,
-                                 kind=fault_kind)]
+                                 kind=fault_kind, privileged=privileged)]
     if noise:
         transforms.append(ObservationNoise(seed=seed))
     legs = [ref_leg] * num_envs if isinstance(ref_leg, str) else list(ref_leg)

@@ -100,7 +100,9 @@ def _meta_sac_policy(agent, spec: RunSpec, robot: RobotSpec) -> Policy:
             rag_update()
             return compose_command(gait.command(), act(), bound)
         return joint, "RAG + actor"
-    return Policy(META_SAC, spec, robot, make, timed_step, agent=agent)
+    oracle = ("the oracle reads the true fault, which a deployed robot does not have"
+              if agent.extrinsics is not None else None)
+    return Policy(META_SAC, spec, robot, make, timed_step, agent=agent, not_exportable=oracle)
 
 
 def _meta_sac(payload: dict, urdf: str | None) -> Policy:

@@ -8,13 +8,15 @@ the actor's noisy observations, as in training.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
-from pipeline.envs.stack import find_rag
+from pipeline.envs.stack import find_rag, find_transform
 from pipeline.learn.agent import Agent
 from pipeline.learn.buffers import context_vector
 from pipeline.world import keys
 from pipeline.world.faults import reference_leg_avoiding
+from transforms import FaultInjection
 
 
 class Adaptive:
@@ -40,6 +42,22 @@ class Adaptive:
         self.z_var = torch.ones(n, self.agent.config.latent_dim)  # the prior's, until adaptation
         self.context: list[torch.Tensor] = []
         self.predicted: list[str] | None = None
+        if self.agent.extrinsics is not None:
+            self._from_true_fault(env)
+
+    @torch.no_grad()
+    def _from_true_fault(self, env) -> None:
+        """The oracle (Ref+Oracle): z from each robot's true fault, and the RAG on a leg that
+        avoids the fault's legs (unless ``switch_reference`` is off: then it stays FL)."""
+        injection, n = find_transform(env, FaultInjection), env.batch_size.numel()
+        # Before the env's first reset its faults are the fixed ones the evaluation gave it.
+        faults = (injection.faults if len(injection.faults) == n
+                  else [injection.sample(i)[0] for i in range(n)])
+        self.z = self.agent.extrinsics(torch.from_numpy(np.stack([f.vector() for f in faults])))
+        if self.switch_reference and self.rag is not None:
+            for i, fault in enumerate(faults):
+                self.rag.set_reference_leg(reference_leg_avoiding([j.split("_")[0] for j in fault.joints]),
+                                           index=i)
 
     @torch.no_grad()
     def act(self, td):

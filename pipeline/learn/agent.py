@@ -7,11 +7,12 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from modules import ContextEncoder, Recognizer, make_actor, make_qvalue, make_value
+from modules import ContextEncoder, Extrinsics, Recognizer, make_actor, make_qvalue, make_value
 from modules.actor import DeterministicActor
 from pipeline.learn.buffers import transition_dim
 from pipeline.world import keys
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
+from pipeline.world.faults import fault_vector_dim
 from pipeline.world.robots import LEGS
 
 
@@ -27,6 +28,11 @@ class AgentConfig:
     critic_hidden: tuple[int, ...] = (300, 300, 300)
     residual_bound: float = DEFAULT_RESIDUAL_BOUND
     """Largest joint residual the actor may add to the RAG (rad)."""
+    latent_source: str = "context"
+    """Where z comes from: context (the encoder's posterior, or 0 without a context) or oracle
+    (the extrinsics network of the true fault's vector: Ref+Oracle, an upper bound)."""
+    extrinsics_hidden: tuple[int, ...] = (64, 64)
+    """The oracle's extrinsics network (latent_source oracle)."""
 
 
 class Agent(nn.Module):
@@ -44,6 +50,9 @@ class Agent(nn.Module):
         self.encoder = ContextEncoder(transition_dim(obs_dim, action_dim), z, config.encoder_hidden,
                                       state_dim=obs_dim if delta else None)
         self.recognizer = Recognizer(z, config.recognizer_hidden)
+        # Built last, and only for the oracle: every other run draws its weights as before.
+        self.extrinsics = (Extrinsics(fault_vector_dim(), z, config.extrinsics_hidden)
+                           if config.latent_source == "oracle" else None)
 
     def deterministic_actor(self) -> DeterministicActor:
         return DeterministicActor(self.actor.module[0].module, self.config.residual_bound)

@@ -18,6 +18,8 @@ STORED_KEYS = (
     (keys.NEXT, keys.OBSERVATION), (keys.NEXT, keys.OBSERVATION_ACTOR), (keys.NEXT, keys.REWARD),
     (keys.NEXT, keys.DONE), (keys.NEXT, keys.TERMINATED),
 )
+PRIVILEGED_KEYS = (keys.FAULT_VECTOR, (keys.NEXT, keys.FAULT_VECTOR))
+"""Kept too where the env writes them (an oracle's run): the true fault, for its critic and actor."""
 
 
 def context_vector(td: TensorDictBase) -> torch.Tensor:
@@ -48,7 +50,8 @@ class TaskBuffers:
     def extend(self, task: int, data: TensorDictBase, *, to_context: bool = True) -> None:
         data = data.reshape(-1)
         data.set(keys.CONTEXT, context_vector(data))
-        data = data.select(*STORED_KEYS)
+        privileged = [k for k in PRIVILEGED_KEYS if k in data.keys(include_nested=True)]
+        data = data.select(*STORED_KEYS, *privileged)
         self.replay[task].extend(data)
         if to_context:
             self.context[task].extend(data.select(keys.CONTEXT))

@@ -179,7 +179,8 @@ class MetaSACLoss(nn.Module):
                  action_bound: float = DEFAULT_RESIDUAL_BOUND, reward_scale: float = 1.0,
                  recognizer_trains_encoder: bool = False, use_context: bool = True,
                  critic: str = "twin_v", num_qvalue_nets: int = 2, sub_sample_len: int = 2,
-                 loss_reductions: str = "mean", vmap_critics: bool = False, reuse_passes: bool = True):
+                 loss_reductions: str = "mean", vmap_critics: bool = False, reuse_passes: bool = True,
+                 extrinsics: nn.Module | None = None):
         """``critic``: a form of ``CRITIC_FORMS`` (``pipeline/learn/critic_forms.py``); the twin
         forms take 2 Q nets, the ensemble forms ``num_qvalue_nets`` with ``sub_sample_len`` of them
         in the target. ``loss_reductions``: one of ``LOSS_REDUCTIONS``. ``vmap_critics``: the Q
@@ -187,8 +188,11 @@ class MetaSACLoss(nn.Module):
         ``pipeline.bench update``). ``reuse_passes``: V's target reads the actor loss's (loc,
         scale) and the recognizer's contexts go through the encoder with the tasks' in one pass;
         False runs both passes apart, as the step did before (the same numbers within float
-        rounding: the reference of the tests and the bench)."""
+        rounding: the reference of the tests and the bench). ``extrinsics``: the oracle's network
+        (``modules.extrinsics``): z of each sample is its output on the sample's true fault vector,
+        trained by the critic loss as the encoder is; no context, KL or recognizer."""
         super().__init__()
+        self.extrinsics = extrinsics
         self.encoder, self.recognizer = encoder, recognizer
         self.recognizer_trains_encoder = recognizer_trains_encoder
         self.use_context = use_context  # False: plain SAC (z = 0; no encoder, KL or recognizer)
@@ -234,7 +238,9 @@ class MetaSACLoss(nn.Module):
         tasks, size = batch.shape[:2]
         recognizer_own = recognizer_context is not None and self.use_context
         with record_function("encoder"):
-            if self.use_context:
+            if self.extrinsics is not None:
+                z, kl = None, torch.zeros(())
+            elif self.use_context:
                 # One encoder pass over both kinds of context: one larger product per layer.
                 contexts = [context, recognizer_context] if recognizer_own else [context]
                 if self.reuse_passes:
@@ -245,15 +251,23 @@ class MetaSACLoss(nn.Module):
                 kl = kl_to_standard_normal(loc, var).mean()
             else:
                 z, kl = torch.zeros(tasks, self.encoder.latent_dim), torch.zeros(())
-            z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
+            if z is not None:
+                z_rows = z[:, None, :].expand(tasks, size, z.shape[-1]).reshape(tasks * size, -1)
 
         flat = batch.reshape(-1).clone(False)
+        if self.extrinsics is not None:  # the oracle: z of each sample from its true fault
+            z_rows = self.extrinsics(flat.get(keys.FAULT_VECTOR))
+            with torch.no_grad():
+                z_next = self.extrinsics(flat.get((keys.NEXT, keys.FAULT_VECTOR)))
+            z = torch.zeros(tasks, z_rows.shape[-1])  # the recognizer's input: it has no leg to learn
+        else:
+            z_next = z_rows.detach()
         reward = flat.get((keys.NEXT, keys.REWARD)) * self.reward_scale
         flat.set((keys.NEXT, keys.REWARD), reward)
         detached = flat.clone(False)
         for td, value in ((flat, z_rows), (detached, z_rows.detach())):
             td.set(keys.Z, value)
-            td.set((keys.NEXT, keys.Z), z_rows.detach())
+            td.set((keys.NEXT, keys.Z), z_next)
 
         with record_function("critics"):
             loss_q, _ = self.sac.qvalue_loss(flat)
@@ -277,7 +291,8 @@ class MetaSACLoss(nn.Module):
             else:
                 z_recog = z
             logits = self.recognizer(z_recog if self.recognizer_trains_encoder else z_recog.detach())
-            loss_recog = nn.functional.cross_entropy(logits, legs) if self.use_context else torch.zeros(())
+            trains_recognizer = self.use_context and self.extrinsics is None  # the oracle knows the leg
+            loss_recog = nn.functional.cross_entropy(logits, legs) if trains_recognizer else torch.zeros(())
         out = TensorDict({
             "loss_qvalue": loss_q, "loss_actor": loss_actor,
             "loss_alpha": loss_alpha, "loss_kl": loss_kl, "loss_recognizer": loss_recog,

@@ -61,6 +61,9 @@ TASK_ID = "task_id"
 """Index of the robot's task in ``FaultInjection``'s task list (-1 for a fixed fault)."""
 FAULT_KIND = "fault_kind"
 """Per joint, the index of its fault kind in ``pipeline.world.faults.FAULT_KINDS`` (0: healthy)."""
+FAULT_VECTOR = "fault_vector"
+"""The true fault as an oracle reads it (``Fault.vector``): privileged, never the policy's or a
+deployed robot's input; only the oracle's extrinsics network reads it."""
 FAULT_VALUE = "fault_value"
 """Per joint, its fault kind's parameter (a stuck angle in rad, a weak motor's torque fraction)."""
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -31,7 +32,11 @@ def run(checkout: Path, recipe: str, out: Path) -> tuple[dict | None, float, str
             "--run-name", recipe]
     argv += ["--experts-dir", str(out / "experts")] if "experts_dir" in source else []
     started = time.perf_counter()
-    proc = subprocess.run(argv, cwd=checkout, capture_output=True, text=True)
+    # The checkout first on the path: an editable install of the project (make test's) would
+    # otherwise give every checkout's recipes the working tree's library, since the recipes stopped
+    # editing sys.path when they became a package.
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    proc = subprocess.run(argv, cwd=checkout, capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - started
     path = out / "runs" / recipe / "results.json"
     if proc.returncode != 0 or not path.is_file():

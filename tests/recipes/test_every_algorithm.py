@@ -18,6 +18,7 @@ from pipeline.evaluation.methods import methods
 from pipeline.evaluation.policies import load_policy
 from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.algorithms import algorithms
+from pipeline.learn.checkpoint import CheckpointError
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.faults import parse_stuck
@@ -60,13 +61,18 @@ def test_rollout_runs_its_policy(trained):
     assert any((root / "rollout").iterdir())
 
 
-def test_export_and_deploy_act_as_the_torch_policy(trained, monkeypatch):
+def test_export_and_deploy_act_as_the_torch_policy_or_export_refuses_in_one_line(trained, monkeypatch):
     method, cfg, out, root = trained
     checkpoint = f"{out['run_dir']}/checkpoints/last.pt"
+    policy = load_policy(checkpoint)
+    if policy.not_exportable:  # the oracle: it reads the true fault
+        with pytest.raises(CheckpointError, match=f"it cannot be exported: {policy.not_exportable}"):
+            export(checkpoint, str(root / "onnx"))
+        assert not (root / "onnx").exists()  # nothing half-written
+        return
     deploy = export(checkpoint, str(root / "onnx"))
     assert (deploy["method"], deploy["selection_module"]) == (method.label, cfg.use_context)
     assert deploy["action"]["residual"] == cfg.residual
-    policy = load_policy(checkpoint)
     _noiseless_episodes(monkeypatch)
     robot, fault, env = make_robot("a1"), parse_stuck(["HL_knee=2.1"]), EnvConfig(episode_seconds=0.5)
     controller = Adaptive(policy.agent, adapt_steps=cfg.adapt_steps, use_context=cfg.use_context)

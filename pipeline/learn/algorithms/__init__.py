@@ -39,6 +39,9 @@ class Algorithm:
     """The ``--loss`` value that picks it."""
     trains_context: ClassVar[bool] = True
     """Whether it trains the context encoder and recognizer; False: runs need ``--no-use-context``."""
+    knows_the_fault: ClassVar[bool] = False
+    """Whether it reads the true fault (an oracle): its env then writes ``keys.FAULT_VECTOR``, and in
+    training the RAG follows each task's safe leg, as meta-SAC's does."""
     STATE_KEYS: ClassVar[tuple[str, ...]] = ("loss", "optimizer")
     """A checkpoint's entries for it (the payload keys of every meta-SAC-format checkpoint)."""
 

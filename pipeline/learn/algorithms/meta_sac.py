@@ -23,4 +23,4 @@ class MetaSAC(Algorithm):
                            recognizer_trains_encoder=cfg.recognizer_trains_encoder,
                            use_context=cfg.use_context,
                            critic=cfg.critic, num_qvalue_nets=nets, sub_sample_len=subset,
-                           loss_reductions=cfg.loss_reductions)
+                           loss_reductions=cfg.loss_reductions, extrinsics=agent.extrinsics)

@@ -85,11 +85,25 @@ class Fault:
             code[i], value[i] = kind_code(kind), v
         return code, value
 
+    def vector(self) -> np.ndarray:
+        """The privileged fault vector an oracle reads (``keys.FAULT_VECTOR``, float32,
+        ``fault_vector_dim()``): per joint, its kind one-hot (healthy first) and its value."""
+        code, value = self.to_arrays()
+        out = np.zeros((NUM_JOINTS, len(FAULT_KINDS) + 2), dtype=np.float32)
+        out[np.arange(NUM_JOINTS), code] = 1.0
+        out[:, -1] = value
+        return out.reshape(-1)
+
     @classmethod
     def from_arrays(cls, code: Iterable[int], value: Iterable[float]) -> Fault:
         names = list(FAULT_KINDS)
         items = [(j, float(v), names[int(c) - 1]) for j, c, v in zip(JOINT_NAMES, code, value) if int(c)]
         return cls(tuple(i[0] for i in items), tuple(i[1] for i in items), tuple(i[2] for i in items))
+
+
+def fault_vector_dim() -> int:
+    """Length of ``Fault.vector``: per joint, the registered kinds' one-hot (and healthy) and a value."""
+    return NUM_JOINTS * (len(FAULT_KINDS) + 2)
 
 
 def check_joint(joint: str) -> str:

@@ -16,6 +16,7 @@ from pipeline.learn.runspec import RunSpec
 from pipeline.learn.validation import validate_config
 from pipeline.world import keys
 from pipeline.world.errors import ConfigError
+from pipeline.world.faults import fault_vector_dim
 from recipes import meta_sac
 from tests.pipeline.learn.test_meta_sac import C, T, _batch
 
@@ -38,8 +39,12 @@ def _algorithm(name: str, seed: int = 0) -> Algorithm:
 
 
 def _inputs():
+    """A batch of two tasks, with the true fault's vector an oracle's env writes (others ignore it)."""
     torch.manual_seed(7)
-    return _batch(), torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
+    batch = _batch()
+    for key in (keys.FAULT_VECTOR, (keys.NEXT, keys.FAULT_VECTOR)):
+        batch.set(key, torch.rand(*batch.shape, fault_vector_dim()))
+    return batch, torch.randn(T, C, transition_dim()), torch.tensor([0, 1])
 
 
 def test_the_registry_finds_every_algorithm_file():
@@ -95,7 +100,8 @@ def test_the_exploration_policy_acts_on_one_state_within_the_bound(name):
     bound = algorithm.cfg.residual_bound
     td = TensorDict({keys.OBSERVATION_ACTOR: torch.randn(1, keys.STATE_DIM),
                      keys.OBSERVATION: torch.randn(1, keys.STATE_DIM),
-                     keys.Z: torch.zeros(1, algorithm.cfg.latent_dim)}, [1])
+                     keys.Z: torch.zeros(1, algorithm.cfg.latent_dim),
+                     keys.FAULT_VECTOR: torch.rand(1, fault_vector_dim())}, [1])
     action = algorithm.exploration_policy()(td)[keys.ACTION]
     assert action.shape == (1, 12) and action.abs().max() <= bound
 
