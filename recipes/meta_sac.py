@@ -39,6 +39,7 @@ from pipeline.evaluation.evaluate import eval_metrics, evaluate
 from pipeline.evaluation.methods import Method, register
 from pipeline.evaluation.plots import plot_learning_curves
 from pipeline.evaluation.run_report import finish_run
+from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.adaptation_contexts import ADAPTATION_SEED, AdaptationContexts
 from pipeline.learn.agent import Agent
 from pipeline.learn.algorithms import algorithm_class, make_algorithm
@@ -475,6 +476,15 @@ def main(cfg: Config) -> dict:
     results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
                        env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
+    if oracle:  # again with the RAG held at FL: the oracle's gain splits into z's share and the switch's
+        def held(legs):
+            return Adaptive(agent, adapt_steps=cfg.adapt_steps, true_legs=legs, use_context=False,
+                            switch_reference=False)
+        kwargs = {**spec.method_kwargs(), "method": f"{cfg.method} [FL]"}
+        held_at_fl = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                              env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
+                              **kwargs)
+        results["reference_held_at_FL"] = {k: held_at_fl[k] for k in ("summary", "records")}
     if cfg.use_context:
         with timer("diagnose"):
             results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,

@@ -17,7 +17,7 @@ from pipeline.evaluation import episodes
 from pipeline.evaluation.methods import methods
 from pipeline.evaluation.policies import load_policy
 from pipeline.learn.adaptation import Adaptive
-from pipeline.learn.algorithms import algorithms
+from pipeline.learn.algorithms import algorithm_class, algorithms
 from pipeline.learn.checkpoint import CheckpointError
 from pipeline.world.command_filter import FilterConfig
 from pipeline.world.env_config import EnvConfig
@@ -47,6 +47,10 @@ def trained(request, tmp_path_factory):
 def test_the_run_reports_its_method_and_evaluate_reads_its_checkpoint_back(trained):
     method, cfg, out, root = trained
     assert out["results"]["method"] == method.label and out["updates"] > 0
+    held = out["results"].get("reference_held_at_FL")  # an oracle's second evaluation, the RAG at FL
+    assert (held is not None) == algorithm_class(method.loss).knows_the_fault
+    if held is not None:
+        assert f"test/{method.label} [FL]" in held["summary"]
     checkpoint = f"{out['run_dir']}/checkpoints/last.pt"
     assert evaluate.main(["--checkpoint", checkpoint, "--seeds", "0", "--out", str(root / "eval")]) == 0
     again = json.loads((root / "eval" / "results.json").read_text())
