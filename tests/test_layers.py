@@ -52,9 +52,37 @@ def layer_of_file(path: Path) -> str:
     return layer_of_module(".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts))
 
 
-def imports(path: Path) -> list[tuple[int, str]]:
+PLUGIN_LOADERS = {("pipeline/evaluation/methods.py", "recipes")}
+"""Dynamic imports a layer may make across the rules: the method registry imports the recipes
+package, whose modules register themselves (a plugin loader; nothing names a recipe)."""
+
+
+def _dynamic_target(node: ast.Call) -> str | None:
+    """The module an ``import_module(...)`` / ``__import__(...)`` call names: a literal, or an
+    f-string's literal head up to its first field (``f"recipes.{name}"`` -> ``recipes``)."""
+    func = node.func
+    name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
+    if name not in ("import_module", "__import__") or not node.args:
+        return None
+    arg = node.args[0]
+    if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+        return arg.value
+    if isinstance(arg, ast.JoinedStr) and arg.values and isinstance(arg.values[0], ast.Constant):
+        head = str(arg.values[0].value).rstrip(".")
+        return head or None
+    return None
+
+
+def imports(path: Path, *, dynamic: bool = True) -> list[tuple[int, str]]:
+    """Every module a file imports (``import``, ``from ... import``, lazy ones included) and, with
+    ``dynamic``, every module an ``importlib.import_module`` call names by a literal."""
     out = []
     for node in ast.walk(ast.parse(path.read_text())):
+        if dynamic and isinstance(node, ast.Call):
+            target = _dynamic_target(node)
+            rel = str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+            if target is not None and (rel, target.split(".")[0]) not in PLUGIN_LOADERS:
+                out.append((node.lineno, target))
         if isinstance(node, ast.Import):
             out += [(node.lineno, a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -82,6 +110,18 @@ def test_imports_follow_the_layers(path):
         elif target not in ALLOWED[layer]:
             bad.append(f"line {line}: {name} ({layer} may import {sorted(ALLOWED[layer])})")
     assert not bad, "\n".join(bad)
+
+
+def test_a_dynamic_import_is_seen_by_the_layer_rules(tmp_path):
+    """``importlib.import_module("recipes.x")`` is an arrow the rules check like any import; only the
+    method registry's plugin loader may make it."""
+    probe = tmp_path / "probe.py"
+    probe.write_text("import importlib\n\n\ndef f(name):\n"
+                     "    return importlib.import_module(f'recipes.{name}'), __import__('pipeline.deploy')\n")
+    assert {(5, "recipes"), (5, "pipeline.deploy")} <= set(imports(probe))
+    assert "recipes" not in ALLOWED["world"]  # so a world file with that line fails the test above
+    loader = imports(ROOT / "pipeline" / "evaluation" / "methods.py")
+    assert not [n for _, n in loader if n.split(".")[0] == "recipes"]  # the one exemption
 
 
 def test_top_level_of_pipeline_holds_only_entry_points():
