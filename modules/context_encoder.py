@@ -69,15 +69,16 @@ class ContextEncoder(nn.Module):
         return (self._with_delta(context) - self.input_shift) / self.input_scale
 
     @torch.no_grad()
-    def fit_normalization(self, transitions: torch.Tensor) -> None:
+    def fit_normalization(self, transitions: torch.Tensor, *, min_scale: float = 0.0) -> None:
         """Fix the feature statistics from ``transitions`` [N, transition_dim] (once, after the
-        warm-up); a feature that never varies keeps scale 1."""
+        warm-up); a feature that never varies keeps scale 1, and no scale is below ``min_scale``
+        (a feature that barely varies in a small sample would multiply its rounding by 1/std)."""
         if self.state_dim is None:
             raise ValueError("fit_normalization needs the normalized_delta inputs (state_dim)")
         raw = self._with_delta(transitions)
         std = raw.std(0)
         self.input_shift.copy_(raw.mean(0))
-        self.input_scale.copy_(torch.where(std > 1e-6, std, torch.ones_like(std)))
+        self.input_scale.copy_(torch.where(std > 1e-6, std.clamp(min=min_scale), torch.ones_like(std)))
         self.normalization_fitted.fill_(True)
 
     def forward(self, context: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
