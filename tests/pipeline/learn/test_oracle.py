@@ -81,3 +81,4 @@ def test_the_critic_trains_the_extrinsics_and_the_actor_reads_z_detached():
     out["loss_qvalue"].backward()
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.extrinsics.parameters())
     assert float(out["loss_recognizer"]) == 0.0 and float(out["loss_kl"]) == 0.0
+

@@ -228,7 +228,12 @@ def test_a_fault_with_onset_strikes_mid_episode_and_locks_where_the_joint_is():
     assert np.ptp(angles[:onset]) > 0.2  # healthy before: the knee followed its command
     struck = sim.fault.values[0]
     assert sim.fault.kinds == ("stuck",) and abs(struck - 2.4) > 0.2  # locked where it was
-    assert np.max(np.abs(np.array(angles[onset + 2:]) - struck)) < 0.02  # and held there
+    # Checked from the onset step itself: the lock strikes as step ``onset`` begins, at the angle
+    # the step before recorded, and every recorded angle from there on is that angle; a lock one
+    # step late would hold angles[onset] and leave angles[onset - 1] off it.
+    assert struck == pytest.approx(angles[onset - 1], abs=1e-9)
+    assert np.max(np.abs(np.array(angles[onset - 1:]) - struck)) < 1e-3
+    assert abs(angles[onset - 2] - struck) > 1e-3  # still moving one step earlier
     assert sim.episode_fault.values == (2.4,)
 
 
