@@ -17,7 +17,7 @@ import numpy as np
 from pipeline.deployment.loop import OnnxPolicy, run_deploy
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import CASES, FORWARD_TEST, FORWARD_TRAIN, Fault, case_fault, task_joints, task_leg
+from pipeline.world.faults import CASES, FORWARD_TEST, FORWARD_TRAIN, Fault, case_fault, task_leg
 from pipeline.world.sim import ENGINES, SimConfig
 
 SPLITS = {"train": FORWARD_TRAIN, "test": FORWARD_TEST}
@@ -28,7 +28,7 @@ def sim2sim(policy: OnnxPolicy, robot, *, seeds=(0, 1, 2), seconds: float = 10.0
             progress=None) -> dict:
     """Every cell x engine: Ref-Only once, the policy per seed; records and the per-cell table."""
     cells = [(split, task, case) for split, tasks in SPLITS.items() for task in tasks for case in CASES]
-    faults = [case_fault(task_joints(task), case) for _, task, case in cells]
+    faults = [case_fault(task, case) for _, task, case in cells]
     base = EnvConfig(episode_seconds=seconds, speed=policy.config["speed"], heading=policy.config["heading"])
     records = []
     for engine in engines:

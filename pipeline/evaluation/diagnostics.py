@@ -35,7 +35,6 @@ from pipeline.world.faults import (
     case_fault,
     reference_leg_avoiding,
     task_fault,
-    task_joints,
     task_leg,
 )
 from pipeline.world.robots import LEGS
@@ -213,7 +212,7 @@ class AblatedAdaptive(Adaptive):
 def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), progress=None) -> dict:
     """MELV and MERP (mean over ``tasks`` x ``cases`` x ``seeds``) under each z and leg mode."""
     jobs = [(task, case) for task in tasks for case in cases]
-    faults = [case_fault(task_joints(task), case) for task, case in jobs]
+    faults = [case_fault(task, case) for task, case in jobs]
     true_legs = [task_leg(task) for task, _ in jobs]
     method = spec.method_kwargs()
     modes = [(z, "recognizer") for z in Z_MODES] + [("inferred", leg) for leg in LEG_MODES[1:]]

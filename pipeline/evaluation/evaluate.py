@@ -18,7 +18,7 @@ from pipeline.learn.adaptation import Adaptive
 from pipeline.learn.tasks import VALIDATION
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
-from pipeline.world.faults import CASES, case_fault, task_joints, task_leg
+from pipeline.world.faults import CASES, case_fault, task_leg
 from pipeline.world.robots import LEGS
 
 BASELINE = "Ref-Only"
@@ -46,7 +46,7 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     if validation is not None:
         jobs += [(VALIDATION, task, case) for task in validation["tasks"] for case in validation["cases"]]
         case_angles.update(validation["cases"])
-    faults = [case_fault(task_joints(task), case, case_angles) for _, task, case in jobs]
+    faults = [case_fault(task, case, case_angles) for _, task, case in jobs]
     true_legs = [task_leg(task) for _, task, _ in jobs]
     runs: dict[tuple, dict[str, list]] = {}
     # One batched episode set per seed (and one of Ref-Only): the bar counts their control steps.

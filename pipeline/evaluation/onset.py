@@ -18,7 +18,7 @@ import dataclasses
 import numpy as np
 
 from pipeline.evaluation.episodes import RefOnly, run_episodes
-from pipeline.world.faults import CASES, Fault, case_fault, parse_faults, task_joints, task_leg
+from pipeline.world.faults import CASES, Fault, case_fault, parse_faults, task_leg
 from pipeline.world.online_selection import OnlineSelectionConfig
 from pipeline.world.robots import LEGS
 
@@ -61,7 +61,7 @@ def onset_study(policy, *, tasks: list[str], seeds=(0, 1, 2), onset_range=(2.0, 
     healthy = dataclasses.replace(base, episode_seconds=healthy_seconds)
     dt = base.sim.control_dt
     jobs = [(task, case) for task in tasks for case in cases]
-    faults = [case_fault(task_joints(task), case) for task, case in jobs]
+    faults = [case_fault(task, case) for task, case in jobs]
     legs = [task_leg(task) for task, _ in jobs]
     run = dict(robot=policy.robot, residual=policy.residual, residual_bound=policy.residual_bound,
                progress=progress)

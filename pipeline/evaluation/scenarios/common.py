@@ -17,7 +17,7 @@ from pipeline.evaluation.evaluate import BASELINE  # noqa: E402
 from pipeline.evaluation.policy_rollout import checkpoint_episodes  # noqa: E402
 from pipeline.learn.runspec import agent_from_checkpoint  # noqa: E402
 from pipeline.world.env_config import EnvConfig  # noqa: E402
-from pipeline.world.faults import case_fault, task_joints, task_leg  # noqa: E402
+from pipeline.world.faults import case_fault, task_leg  # noqa: E402
 
 
 def read_json(run_dir: str, name: str) -> dict:
@@ -35,7 +35,7 @@ def policy_episodes(run_dir: str, tasks, case: str, config: EnvConfig | None = N
     defaults to the run's own evaluation env (heading, terrain, command ramp)."""
     agent, robot, spec = agent_from_checkpoint(checkpoint_path(run_dir))
     config = config or spec.eval_env_config()
-    faults = [case_fault(task_joints(t), case) for t in tasks]
+    faults = [case_fault(t, case) for t in tasks]
     ref = run_episodes(robot, faults, config, seed=seed)
     learned, _ = checkpoint_episodes(agent, spec, robot, faults, config, seed=seed,
                                      true_legs=[task_leg(t) for t in tasks])

@@ -26,6 +26,7 @@ from pipeline.world.faults.tasks import (
     FORWARD_TASKS,
     FORWARD_TEST,
     FORWARD_TRAIN,
+    KIND_SEPARATOR,
     VALIDATION_CASES,
     case_fault,
     combo_splits,
@@ -36,6 +37,7 @@ from pipeline.world.faults.tasks import (
     sample_angle,
     task_fault,
     task_joints,
+    task_kinds,
     task_leg,
     task_legs,
     task_name,
@@ -50,4 +52,5 @@ __all__ = ["CASES", "VALIDATION_CASES",
            "combo_splits", "check_stuck_only", "curriculum_range",
            "joint_kind", "kind_code", "level_for_progress", "make_fault", "parse_faults", "parse_stuck",
            "pair_tasks", "reference_leg_avoiding", "sample_angle", "task_joints", "task_leg", "task_legs",
-           "task_fault", "task_name", "trainable_kinds", "uninjured_reference_leg"]
+           "task_fault", "task_kinds", "task_name", "KIND_SEPARATOR", "trainable_kinds",
+           "uninjured_reference_leg"]

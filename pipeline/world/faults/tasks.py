@@ -40,9 +40,27 @@ VALIDATION_CASES = {
 }
 
 
+KIND_SEPARATOR = "@"
+"""A task's joint may name its own fault kind: ``FL_knee@offset`` (an experiment of several kinds);
+a joint without one fails as the run's ``fault_kind`` (stuck by default)."""
+
+
 def task_joints(task: str) -> tuple[str, ...]:
-    """The stuck joints of a task name (``FL_knee`` or ``FL_hip+HR_knee``)."""
-    return tuple(task.split(TASK_SEPARATOR))
+    """The faulty joints of a task name (``FL_knee``, ``FL_hip+HR_knee`` or ``FL_knee@offset``)."""
+    return tuple(part.split(KIND_SEPARATOR)[0] for part in task.split(TASK_SEPARATOR))
+
+
+def task_kinds(task: str, default: str = STUCK) -> tuple[str, ...]:
+    """Each joint's fault kind: the one the task names (``FL_knee@weak``), else ``default``."""
+    kinds = []
+    for part in task.split(TASK_SEPARATOR):
+        joint, _, kind = part.partition(KIND_SEPARATOR)
+        kind = kind or default
+        if kind not in FAULT_KINDS:
+            raise FaultError(f"unknown fault kind {kind!r} in task {task!r}; valid choices: "
+                             f"{', '.join(FAULT_KINDS)}")
+        kinds.append(kind)
+    return tuple(kinds)
 
 
 def task_name(joints) -> str:
@@ -92,12 +110,12 @@ def task_fault(task: str | tuple[str, ...], level: int, rng: np.random.Generator
     """A training episode's fault: every joint of ``task`` failing as ``kind``, each value drawn
     from the kind's range at curriculum ``level`` (``FaultKind.training_range``), joint after
     joint."""
-    joints = task_joints(task) if isinstance(task, str) else tuple(task)
     if kind not in FAULT_KINDS:
         raise FaultError(f"unknown fault kind {kind!r}; valid choices: {', '.join(FAULT_KINDS)}")
-    fault_kind = FAULT_KINDS[kind]
-    values = tuple(fault_kind.training_value(j, level, rng) for j in joints)
-    return Fault(joints, values, (kind,) * len(joints))
+    joints = task_joints(task) if isinstance(task, str) else tuple(task)
+    kinds = task_kinds(task, kind) if isinstance(task, str) else (kind,) * len(joints)
+    values = tuple(FAULT_KINDS[k].training_value(j, level, rng) for j, k in zip(joints, kinds))
+    return Fault(joints, values, kinds)
 
 
 def level_for_progress(progress: float) -> int:
@@ -105,13 +123,26 @@ def level_for_progress(progress: float) -> int:
     return int(np.clip(np.floor(progress * NUM_LEVELS), 0, NUM_LEVELS - 1))
 
 
-def case_fault(joints: tuple[str, ...], case: str, cases: dict | None = None) -> Fault:
-    """The Fig. 3 case ``one`` or ``two`` (or a case of ``cases``, e.g. ``VALIDATION_CASES``) for
-    the given joints."""
+def case_fault(task: str | tuple[str, ...], case: str, cases: dict | None = None) -> Fault:
+    """The Fig. 3 case ``one`` or ``two`` (or a case of ``cases``, e.g. ``VALIDATION_CASES``) for a
+    task's joints (a task name, or its joints). A case gives each joint type's value
+    (``{"ab": .., "hip": .., "knee": ..}``: stuck angles), or per fault kind each joint type's value
+    (``{"offset": {"ab": .., ...}, ...}``) for the tasks whose joints name their kind."""
     cases = CASES if cases is None else cases
     if case not in cases:
         raise FaultError(f"unknown case {case!r}; valid choices: {', '.join(cases)}")
-    return make_fault({j: cases[case][joint_kind(j)] for j in joints})
+    joints = task_joints(task) if isinstance(task, str) else tuple(task)
+    kinds = task_kinds(task) if isinstance(task, str) else (STUCK,) * len(joints)
+    values = cases[case]
+    items = {}
+    for joint, kind in zip(joints, kinds):
+        by_kind = values.get(kind) if isinstance(values.get(kind), dict) else None
+        if by_kind is None and kind != STUCK:
+            raise FaultError(f"case {case!r} gives no {kind} values for {joint}; valid: a case with a "
+                             f"{kind!r} entry of joint-type values")
+        table = by_kind if by_kind is not None else values
+        items[joint] = (kind, table[joint_kind(joint)])
+    return make_fault(items)
 
 
 def reference_leg_avoiding(hurt, preferred: tuple[str, ...] = LEGS) -> str:

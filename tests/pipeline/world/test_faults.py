@@ -19,7 +19,10 @@ from pipeline.world.faults import (
     level_for_progress,
     parse_stuck,
     sample_angle,
+    task_fault,
     task_joints,
+    task_kinds,
+    task_leg,
     uninjured_reference_leg,
 )
 from pipeline.world.robots import JOINT_NAMES, make_robot
@@ -120,6 +123,23 @@ def test_case_angles_per_joint_kind():
         "FL_ab": 0.0, "FL_hip": -0.9, "FL_knee": 1.8}
     assert case_fault(("HR_ab", "HR_hip", "HR_knee"), "two").as_dict() == {
         "HR_ab": 0.1, "HR_hip": -1.2, "HR_knee": 2.1}
+
+
+def test_a_task_may_name_each_joints_kind_and_its_draws_and_cases_follow_it():
+    task = "FL_knee@offset+HR_hip"
+    assert task_joints(task) == ("FL_knee", "HR_hip") and task_leg(task) == "FL"
+    assert task_kinds(task) == ("offset", "stuck") and task_kinds(task, "weak") == ("offset", "weak")
+    fault = task_fault(task, 4, np.random.default_rng(0), "weak")
+    assert fault.kinds == ("offset", "weak")  # the task's kind, else the run's
+    assert abs(fault.values[0]) <= 0.25 and 0 < fault.values[1] < 1  # each from its kind's range
+    cases = {"c": {"ab": 0.0, "hip": -0.9, "knee": 1.8, "offset": {"ab": 0.1, "hip": 0.15, "knee": -0.2}}}
+    got = case_fault(task, "c", cases)
+    assert (got.joints, got.kinds, got.values) == (("FL_knee", "HR_hip"), ("offset", "stuck"), (-0.2, -0.9))
+    with pytest.raises(FaultError, match="gives no weak values for FL_knee"):
+        case_fault("FL_knee@weak", "c", cases)
+    with pytest.raises(FaultError, match="unknown fault kind 'rusty' in task"):
+        task_kinds("FL_knee@rusty")
+    assert case_fault("FL_knee", "one").as_dict() == {"FL_knee": 1.8}  # a plain task: Fig. 3's stuck angle
 
 
 def test_unknown_case():
