@@ -243,7 +243,8 @@ class Config(TrainConfig):
     the run uses twice as many; ``python -m pipeline.evaluate --diagnose`` 25 by default)."""
     diagnose_ablations: bool = True
     """At the end of the run: MELV/MERP with z = 0, z of another task, the oracle's and no
-    reference-leg switch, on the training tasks at evaluation seed 0."""
+    reference-leg switch, on the training tasks and the validation split at evaluation seed 0 (for
+    Ref+Oracle too, whose z comes from the true fault)."""
     adam: str = "fused"
     """Adam's implementation: default (torch's choice), foreach or fused (pipeline.bench update)."""
     compile: bool = False
@@ -485,7 +486,7 @@ def main(cfg: Config) -> dict:
                               env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
                               **kwargs)
         results["reference_held_at_FL"] = {k: held_at_fl[k] for k in ("summary", "records")}
-    if cfg.use_context:
+    if cfg.use_context or (oracle and cfg.diagnose_ablations):  # the oracle's: its z ablated
         with timer("diagnose"):
             results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,
                                               ablations=cfg.diagnose_ablations, show_progress=True)

@@ -28,6 +28,7 @@ import torch
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.evaluation.policy_rollout import checkpoint_episodes
 from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.tasks import VALIDATION
 from pipeline.world.errors import RunFailure
 from pipeline.world.faults import (
     CASES,
@@ -198,8 +199,16 @@ class AblatedAdaptive(Adaptive):
         super().__init__(agent, switch_reference=leg_mode == "recognizer", **kwargs)
         self.z_mode, self.leg_mode, self.tasks = z_mode, leg_mode, tasks
 
+    def reset(self, env) -> None:
+        super().reset(env)
+        if self.agent.extrinsics is not None:  # the oracle: its z is set at the start, not adapted
+            self._ablate(self.z)
+
     def _adapted(self, loc: torch.Tensor) -> None:
         super()._adapted(loc)
+        self._ablate(loc)
+
+    def _ablate(self, loc: torch.Tensor) -> None:
         if self.z_mode == "zero":
             self.z = torch.zeros_like(loc)
         elif self.z_mode == "other_task":
@@ -209,10 +218,12 @@ class AblatedAdaptive(Adaptive):
                 self.rag.set_reference_leg(reference_leg_avoiding([leg]), index=i)
 
 
-def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), progress=None) -> dict:
-    """MELV and MERP (mean over ``tasks`` x ``cases`` x ``seeds``) under each z and leg mode."""
+def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), case_values: dict | None = None,
+                progress=None) -> dict:
+    """MELV and MERP (mean over ``tasks`` x ``cases`` x ``seeds``) under each z and leg mode;
+    ``case_values`` gives the cases' values when they are not Fig. 3's (the validation split's)."""
     jobs = [(task, case) for task in tasks for case in cases]
-    faults = [case_fault(task, case) for task, case in jobs]
+    faults = [case_fault(task, case, case_values) for task, case in jobs]
     true_legs = [task_leg(task) for task, _ in jobs]
     method = spec.method_kwargs()
     modes = [(z, "recognizer") for z in Z_MODES] + [("inferred", leg) for leg in LEG_MODES[1:]]
@@ -222,7 +233,7 @@ def z_ablations(agent, spec, robot, tasks, *, seeds=(0,), cases=tuple(CASES), pr
         for seed in seeds:
             controller = AblatedAdaptive(agent, z_mode=z_mode, leg_mode=leg_mode,
                                          adapt_steps=spec.adapt_steps, true_legs=true_legs,
-                                         tasks=[task for task, _ in jobs])
+                                         tasks=[task for task, _ in jobs], use_context=method["use_context"])
             for _, m in run_episodes(robot, faults, spec.eval_env_config(), seed=seed, controller=controller,
                                      residual=method["residual"], residual_bound=method["residual_bound"]):
                 melv.append(m["MELV"])
@@ -262,23 +273,33 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
 
     tasks = list(spec.splits()["train"])
     fl_tasks = [t for t in tasks if task_leg(t) == "FL"] if spec.config["experiment"] == "diagonal" else []
+    validation = spec.validation()
+    oracle = agent.extrinsics is not None  # z from the true fault: no context to read, ablations only
     modes = len(Z_MODES) + len(LEG_MODES) - 1  # z modes with the recognizer's leg, then the other legs
-    sets = len(tasks) + (modes * len(ablation_seeds) * (1 + bool(fl_tasks)) if ablations else 0)
+    ablated = (1 + bool(fl_tasks) + (validation is not None)) if ablations else 0
+    sets = (0 if oracle else len(tasks)) + modes * len(ablation_seeds) * ablated
     bar = tqdm(total=sets, desc="diagnose (episode sets)", unit="set", dynamic_ncols=True,
                disable=not show_progress)
-    contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar, skip_fallen=True)
-    out = {"tasks": tasks, "per_task": per_task, "fell_before_context": contexts["fell"]}
-    if "z" in contexts:  # some task's robots stood long enough to fill a context
-        out.update({"recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
-                    "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
-                    "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
-                    "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])})
+    out = {"tasks": tasks}
+    if not oracle:
+        contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar, skip_fallen=True)
+        out.update({"per_task": per_task, "fell_before_context": contexts["fell"]})
+        if "z" in contexts:  # some task's robots stood long enough to fill a context
+            out.update({"recognizer": recognizer_report(contexts["true_leg"], contexts["predicted_leg"]),
+                        "probe_task": probe_accuracy(contexts["z"], contexts["task"]),
+                        "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
+                        "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])})
     if ablations:
         out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds,
                                                  progress=bar)}
         if fl_tasks:
             out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds,
                                                        progress=bar)
+        if validation is not None:  # the training joints at the validation split's own angles
+            cases = validation["cases"]
+            out["ablations"][VALIDATION] = z_ablations(agent, spec, robot, validation["tasks"],
+                                                       seeds=ablation_seeds, cases=tuple(cases),
+                                                       case_values=cases, progress=bar)
         out["switch"] = {split: switch_recovery(rows) for split, rows in out["ablations"].items()}
     bar.close()
     return out
@@ -306,7 +327,9 @@ def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:
 def format_diagnostics(diagnostics: dict) -> str:
     """A few console lines: the recognizer per leg, the probes, KL per dimension, the ablations."""
     fell = diagnostics.get("fell_before_context", [])
-    if "recognizer" not in diagnostics:
+    if "per_task" not in diagnostics:  # the oracle's: ablations only
+        lines = ["the oracle's z (from the true fault) ablated:"]
+    elif "recognizer" not in diagnostics:
         lines = [f"selection module: on every training task ({', '.join(fell)}) every robot fell before "
                  "its context was full, so there is no z to diagnose"]
     else:

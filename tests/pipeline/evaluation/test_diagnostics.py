@@ -88,7 +88,7 @@ def test_z_ablations_give_every_robot_its_task_for_the_donors(monkeypatch):
         adapt_steps = 1
 
         def method_kwargs(self):
-            return {"residual": "joint", "residual_bound": 0.15}
+            return {"residual": "joint", "residual_bound": 0.15, "use_context": True}
 
         def eval_env_config(self):
             return None
@@ -141,6 +141,31 @@ def test_the_other_task_ablation_swaps_z_between_robots_and_nothing_else():
     assert oracle.rag.reference_legs == [reference_leg_avoiding([leg]) for leg in legs]
 
 
+def test_the_oracles_z_is_ablated_at_the_start_as_algorithm_2s_is_after_adaptation():
+    from pipeline.envs.stack import find_rag, make_env
+    from pipeline.world.faults import parse_stuck
+    from pipeline.world.robots import make_robot
+
+    torch.manual_seed(0)
+    small = dict(encoder_hidden=(8,), recognizer_hidden=(8,), actor_hidden=(8,), critic_hidden=(8,))
+    agent = Agent(AgentConfig(**small, latent_source="oracle"))
+    faults = [parse_stuck(["FL_knee=1.2"]), parse_stuck(["FR_hip=-0.6"])]
+    legs = ["FL", "FR"]
+
+    def reset(**modes):
+        controller = AblatedAdaptive(agent, adapt_steps=5, true_legs=legs, use_context=False, **modes)
+        env = make_env(make_robot("a1"), fault=faults, num_envs=2)
+        controller.reset(env)
+        return controller.z, find_rag(env).reference_legs
+
+    z, refs = reset()
+    assert refs == ["FR", "FL"] and not torch.equal(z[0], z[1])  # the oracle's own z and leg
+    zero, _ = reset(z_mode="zero")
+    other, _ = reset(z_mode="other_task")
+    assert torch.equal(zero, torch.zeros_like(z)) and torch.equal(other, z.flip(0))
+    assert reset(leg_mode="never")[1] == ["FL", "FL"] and reset(leg_mode="oracle")[1] == ["FR", "FL"]
+
+
 def test_held_out_contexts_come_from_fresh_simulators_never_from_a_buffer(micro_runs, monkeypatch):
     from pipeline.learn import buffers
 
@@ -181,7 +206,9 @@ def test_diagnose_on_a_smoke_checkpoint_writes_every_diagnostic(micro_runs, tmp_
     assert modes == {"z=inferred,leg=recognizer", "z=zero,leg=recognizer", "z=other_task,leg=recognizer",
                      "z=inferred,leg=oracle", "z=inferred,leg=never"}
     assert all(row["episodes"] == 8 for row in result["ablations"]["train"].values())  # 4 tasks x 2 cases
-    assert set(result["switch"]) == {"train"}
+    assert set(result["ablations"]["validation"]) == modes  # and at the validation split's own angles
+    assert all(row["episodes"] == 8 for row in result["ablations"]["validation"].values())
+    assert set(result["switch"]) == {"train", "validation"}
     out = capsys.readouterr().out
     assert "recognizer" in out and "reference-leg switch, train" in out
 
