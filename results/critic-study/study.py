@@ -2,12 +2,16 @@
 
     python results/critic-study/study.py train [--seeds 0 1 2] [--runs-dir DIR]
     python results/critic-study/study.py report [--runs-dir DIR]
+    python results/critic-study/study.py table [--runs-dir DIR]
 
 ``train`` runs every cell at each seed, seed-major (every cell's seed 0 before any seed 1, so a
 study cut short still covers every cell), one run at a time, at the quick preset and the
 recipes' defaults but for the critic form. A finished run is skipped and a killed one resumes
 from its last checkpoint (``pipeline.compare``'s job runner). A file ``STOP`` in the runs folder
 stops the study before it starts another run (the one running finishes).
+
+``table`` prints the README's table of finished runs (train / validation / test MELV and the
+training loop's wall time, from each run's ``results.json``).
 
 ``report`` compares the finished runs (``pipeline.compare``: one commit, collector, optimizer
 and budget, refused otherwise) into ``compare/``, then writes ``factors.md`` and ``factors.json``
@@ -146,6 +150,23 @@ def factors_markdown(out: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def table(runs_dir: str, preset: str = PRESET) -> str:
+    """The README's rows of the finished runs, in the order they ran."""
+    rows = ["| run | commit | train / validation / test MELV "
+            "| training loop (what ran beside it: `beside.md`) |", "|---|---|---|---|"]
+    for d in run_dirs(runs_dir, range(100), preset):
+        path = os.path.join(d, "results.json")
+        if not os.path.isfile(path):
+            continue
+        with open(path) as f:
+            res = json.load(f)
+        melv = [res["summary"][f"{split}/{res['method']}"]["MELV"]
+                for split in ("train", "validation", "test")]
+        rows.append(f"| `{os.path.basename(d)}` | `{res['commit'][:7]}` | "
+                    + " / ".join(f"{m:.3f}" for m in melv) + f" | {res['wall_s']['train']:,.0f} s |")
+    return "\n".join(rows)
+
+
 def plot_cells(out: dict, path: str) -> None:
     import matplotlib
 
@@ -178,7 +199,7 @@ def plot_cells(out: dict, path: str) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("what", choices=["train", "report"])
+    parser.add_argument("what", choices=["train", "report", "table"])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--runs-dir", default=os.path.join(HERE, "runs"))
     parser.add_argument("--preset", default=PRESET)
@@ -186,6 +207,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.what == "train":
         train(args.runs_dir, args.seeds, args.preset)
+    elif args.what == "table":
+        print(table(args.runs_dir, args.preset))
     else:
         report(args.runs_dir, args.preset, args.out)
 
