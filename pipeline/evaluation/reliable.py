@@ -163,6 +163,46 @@ def improvement(scores: dict[str, np.ndarray], pairs=PAPER_PAIRS + PROJECT_PAIRS
     return out
 
 
+def _iqm_samples(scores: np.ndarray, reps: int, rng: np.random.Generator) -> np.ndarray:
+    return aggregates(stratified_resample(scores, reps, rng))[..., 0]
+
+
+def gain(scores: dict[str, np.ndarray], x: str, base: str, *, reps: int = 2000, seed: int = 0) -> dict:
+    """IQM(x) - IQM(base) as [point, low, high] (95 %, each method resampled on its own stream, as
+    in ``interval_estimates``), and whether the interval lies above 0: what knowing the fault buys,
+    with ``x`` the oracle and ``base`` the memoryless policy."""
+    from rliable import metrics
+
+    point = float(metrics.aggregate_iqm(scores[x]) - metrics.aggregate_iqm(scores[base]))
+    boot = (_iqm_samples(scores[x], reps, _stream(seed, x))
+            - _iqm_samples(scores[base], reps, _stream(seed, base)))
+    low, high = (float(v) for v in _interval(boot))
+    runs = [int(scores[x].shape[0]), int(scores[base].shape[0])]
+    above = low > 0 and min(runs) >= MIN_RUNS
+    return {"x": x, "base": base, "gain": [point, low, high], "runs": runs, "settled_above_zero": above}
+
+
+def gain_recovered(scores: dict[str, np.ndarray], method: str, memoryless: str, oracle: str, *,
+                   reps: int = 2000, seed: int = 0) -> dict:
+    """(IQM(method) - IQM(memoryless)) / (IQM(oracle) - IQM(memoryless)) as [point, low, high]:
+    the share of the oracle's gain a method recovers (1: all of it, 0: none, below 0: worse than
+    the memoryless policy). The three resampled on their own streams; replicates where the
+    oracle gains nothing (denominator <= 0) are left out, and their share is reported: with the
+    oracle's gain not settled above zero the ratio means little."""
+    from rliable import metrics
+
+    iqm = {m: float(metrics.aggregate_iqm(scores[m])) for m in (method, memoryless, oracle)}
+    boot = {m: _iqm_samples(scores[m], reps, _stream(seed, m)) for m in (method, memoryless, oracle)}
+    denominator = boot[oracle] - boot[memoryless]
+    kept = denominator > 0
+    ratio = (boot[method] - boot[memoryless])[kept] / denominator[kept]
+    spread = iqm[oracle] - iqm[memoryless]
+    point = (iqm[method] - iqm[memoryless]) / spread if spread > 0 else None
+    low, high = ((float(v) for v in _interval(ratio)) if kept.any() else (None, None))
+    return {"method": method, "memoryless": memoryless, "oracle": oracle, "recovered": [point, low, high],
+            "replicates_without_oracle_gain": float(1 - kept.mean())}
+
+
 def settled(low: float, high: float) -> str:
     """The verdict on P(X > Y)'s interval: X above, Y above, or not settled at this budget."""
     if low > 0.5:

@@ -112,3 +112,33 @@ def test_the_projects_pairs_are_reported_beside_the_papers_and_marked():
     assert pairs[("Ref+MetaREDQ", "REDQ")]["claim"].startswith("beyond the paper")
     assert pairs[("REDQ", "REDQ-train")]["claim"].startswith("control")
     assert ("REDQ", "REDQ-NoRef") not in pairs  # a pair whose method did not run is left out
+
+
+def _at(level: float, runs: int = 3, cells: int = 8, seed: int = 0) -> np.ndarray:
+    return np.clip(level + 0.01 * np.random.default_rng(seed).standard_normal((runs, cells)), 0, 1)
+
+
+def test_the_oracles_gain_is_settled_above_zero_only_where_its_interval_is():
+    scores = {"oracle": _at(0.8), "memoryless": _at(0.7, seed=1), "same": _at(0.7, seed=2)}
+    clear = reliable.gain(scores, "oracle", "memoryless")
+    assert clear["gain"][0] == pytest.approx(0.1, abs=0.02) and clear["settled_above_zero"]
+    assert clear["gain"][1] <= clear["gain"][0] <= clear["gain"][2]
+    level = reliable.gain(scores, "same", "memoryless")
+    assert level["gain"][1] < 0 < level["gain"][2] and not level["settled_above_zero"]
+    one_run = reliable.gain({"oracle": _at(0.8, runs=1), "memoryless": scores["memoryless"]},
+                            "oracle", "memoryless")
+    assert not one_run["settled_above_zero"]  # one run's interval is a point: no verdict on it
+
+
+def test_gain_recovered_is_the_methods_share_of_the_oracles_gain():
+    scores = {"oracle": _at(0.8), "memoryless": _at(0.6, seed=1), "half": _at(0.7, seed=2),
+              "none": _at(0.6, seed=3), "worse": _at(0.5, seed=4)}
+    share = {m: reliable.gain_recovered(scores, m, "memoryless", "oracle")["recovered"]
+             for m in ("half", "none", "worse", "oracle")}
+    assert share["half"][0] == pytest.approx(0.5, abs=0.1) and share["half"][1] < 0.5 < share["half"][2]
+    assert share["none"][0] == pytest.approx(0.0, abs=0.1)
+    assert share["worse"][2] < 0  # below the memoryless policy: a negative share, settled
+    assert share["oracle"][0] == pytest.approx(1.0)
+    flat = reliable.gain_recovered({**scores, "oracle": _at(0.6, seed=5)}, "half", "memoryless",
+                                   "oracle")
+    assert flat["replicates_without_oracle_gain"] > 0.2  # an oracle that gains nothing: said, not hidden
