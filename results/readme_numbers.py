@@ -14,6 +14,7 @@ the ``make train`` row and the headline's four numbers from
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import sys
@@ -28,7 +29,9 @@ BASELINE = "Ref-Only"
 METHOD = "Ref+MetaRL"
 
 
+@functools.cache
 def _load(path: Path) -> dict:
+    """Each result file read once per process (every table row reads the same three)."""
     return json.loads(path.read_text())
 
 
