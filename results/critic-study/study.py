@@ -108,12 +108,36 @@ def report(runs_dir: str, preset: str = PRESET, out_dir: str = HERE) -> None:
         row["loop_s"].append(run_costs(wall)["loop"])
         if res.get("updates"):
             row["step_ms"].append(1e3 * wall.get("update", 0.0) / res["updates"])
+    if "validation" in out["splits"]:
+        out["decision"] = decide(score_matrices(result, "validation"), out["splits"]["validation"]["iqm"])
     with open(os.path.join(out_dir, "factors.json"), "w") as f:
         json.dump(out, f, indent=2)
     with open(os.path.join(out_dir, "factors.md"), "w") as f:
         f.write(factors_markdown(out))
     plot_cells(out, os.path.join(out_dir, "cells.png"))
     print(factors_markdown(out))
+
+
+def decide(scores: dict, iqm: dict) -> dict:
+    """The README's pre-registered decision rule on validation numbers: the with-encoder form of
+    highest IQM and P(it > twin_v) (rule 1), P(ensemble > ensemble_v) with the encoder (rule 2),
+    and the chosen default against the best memoryless cell (the issue's "no longer costs")."""
+    from pipeline.evaluation.reliable import improvement
+
+    def best(recipe: str) -> str:
+        cells = [label(recipe, f) for f in FORMS if label(recipe, f) in iqm]
+        return max(cells, key=lambda m: iqm[m]["IQM"][0])
+
+    top, paper = best("meta_sac"), label("meta_sac", "twin_v")
+    rule1 = improvement(scores, [(top, paper, "rule 1")])[0] if top != paper else None
+    default = top if rule1 is not None and rule1["P"][1] > 0.5 else paper
+    ensemble, ensemble_v = label("meta_sac", "ensemble"), label("meta_sac", "ensemble_v")
+    rule2 = improvement(scores, [(ensemble, ensemble_v, "rule 2")])[0]
+    memoryless = best("part_sac")
+    level = improvement(scores, [(default, memoryless, "default vs the best memoryless cell")])[0]
+    return {"best_with_encoder": top, "rule1": rule1, "default": default, "rule2": rule2,
+            "meta_redq": ensemble if rule2["P"][1] > 0.5 else ensemble_v,
+            "best_memoryless": memoryless, "default_vs_best_memoryless": level}
 
 
 def _p(entry: dict) -> str:
@@ -147,6 +171,17 @@ def factors_markdown(out: dict) -> str:
         any_p = next(p for p in by.values() if p)
         cellv = [f"{_p(p)} {p['verdict']}" if p else "-" for p in by.values()]
         lines.append(f"| {claim} | {any_p['x']} | {any_p['y']} | " + " | ".join(cellv) + " |")
+    if "decision" in out:
+        d = out["decision"]
+        versus = d["default_vs_best_memoryless"]
+        rule1 = f"; P(it > twin_v) {_p(d['rule1'])}" if d["rule1"] else ""
+        lines += ["", "The decision rule (validation only):", "",
+                  f"- rule 1: the best with-encoder cell is {d['best_with_encoder']}{rule1}: "
+                  f"default {d['default']}",
+                  f"- rule 2: P(ensemble > ensemble_v) with the encoder {_p(d['rule2'])}: "
+                  f"Ref+MetaREDQ {d['meta_redq']}",
+                  f"- the default against the best memoryless cell ({d['best_memoryless']}): P "
+                  f"{_p(versus)}, {versus['verdict']}"]
     return "\n".join(lines) + "\n"
 
 
