@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         return policy.online_controller(legs, online) if online else policy.controller(legs, env_config)
 
     results = evaluate(policy.agent, robot, splits=cfg.splits(), validation=cfg.validation(),
+                       split_cases=cfg.split_cases(),
                        env_config=env_config,
                        seeds=tuple(args.seeds), method=policy.method, residual=policy.residual,
                        residual_bound=policy.residual_bound,

@@ -276,6 +276,7 @@ def main(cfg: Config) -> dict:
 
     with timer("evaluate"):
         results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
+                           split_cases=spec.split_cases(),
                            env_config=spec.eval_env_config(),
                            seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
                            residual_bound=cfg.residual_bound, controller=controller)

@@ -223,6 +223,7 @@ def main(cfg: Config) -> dict:
     eval_config = spec.eval_env_config()
     with timer("evaluate"):
         results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
+                           split_cases=spec.split_cases(),
                            env_config=eval_config,
                            seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
                            residual_bound=cfg.residual_bound,

@@ -45,7 +45,7 @@ from pipeline.learn.agent import Agent
 from pipeline.learn.algorithms import algorithm_class, make_algorithm
 from pipeline.learn.background import BackgroundJobs, can_ship
 from pipeline.learn.buffers import TaskBuffers
-from pipeline.learn.checkpoint import load_checkpoint, restore, save_checkpoint, snapshot
+from pipeline.learn.checkpoint import check_resume_config, load_checkpoint, restore, save_checkpoint, snapshot
 from pipeline.learn.collection import make_rounds, round_stats
 from pipeline.learn.run_log import MetricLog, RunClock
 from pipeline.learn.run_setup import (
@@ -55,7 +55,7 @@ from pipeline.learn.run_setup import (
     run_name,
 )
 from pipeline.learn.runspec import RunSpec
-from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.tasks import heading, task_splits, training_tasks
 from pipeline.learn.threads import LearnerThreads
 from pipeline.learn.validation import (
     COLLECTED_RECOGNIZER_CONTEXTS,
@@ -105,9 +105,10 @@ class Config(TrainConfig):
     loss: str = "meta_sac"
     """meta_sac (eqs. 2-7 on TorchRL's SACLoss, in the critic form ``critic`` names) or redq
     (TorchRL's REDQLoss; no context)."""
-    critic: str = "twin_v"
-    """The meta_sac loss's critic form (pipeline/learn/critic_forms.py): twin_v (the paper's: twin
-    Q, a value net V and its target net), twin (SAC v2: twin Q and their target nets, no V),
+    critic: str = "twin"
+    """The meta_sac loss's critic form (pipeline/learn/critic_forms.py): twin (SAC v2: twin Q and
+    their target nets, no V; the default, chosen on validation numbers by the critic study,
+    results/critic-study), twin_v (the paper's: twin Q, a value net V and its target net),
     ensemble_v (num_critics Q nets, a random critic_subset of them in V's target, the actor on
     their mean) or ensemble (REDQ's: the same with no V, the subset in the Q target)."""
     num_critics: int = ranged(2, POSITIVE)
@@ -311,6 +312,8 @@ def parse(argv: list[str] | None = None, config_class: type = Config) -> Config:
 def main(cfg: Config) -> dict:
     validate_config(cfg)
     state = load_checkpoint(cfg.resume) if cfg.resume else None  # a bad file fails before any write
+    if state is not None:
+        check_resume_config(state, dataclasses.asdict(cfg), cfg.resume)
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     workers = cfg.num_workers if cfg.collector != "sync" else 0
@@ -327,10 +330,9 @@ def main(cfg: Config) -> dict:
 
     # Env: per_robot, robot i always runs task i with an uninjured reference leg (known in
     # training); random, each reset draws a task and the reference leg is FL (no selection).
-    heading = np.pi / 4 if cfg.experiment == "diagonal" else 0.0
     onset = tuple(cfg.onset_range) if cfg.onset_fraction > 0 else None  # mid-episode faults, if asked
     env_cfg = EnvConfig(sim=SimConfig(terrain=cfg.terrain, command_ramp=cfg.command_ramp),
-                        episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading,
+                        episode_seconds=cfg.episode_seconds, speed=cfg.speed, heading=heading(cfg.experiment),
                         onset_range=onset, onset_fraction=cfg.onset_fraction)
     oracle = algorithm_class(cfg.loss).knows_the_fault  # it reads the true fault, and its leg
     ref_legs = ([reference_leg_avoiding(task_legs(t)) for t in tasks]
@@ -475,6 +477,7 @@ def main(cfg: Config) -> dict:
     # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method.
     agent.eval()
     results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                       split_cases=spec.split_cases(),
                        env_config=spec.eval_env_config(),
                        seeds=cfg.eval_seeds, **spec.method_kwargs())
     if oracle:  # again with the RAG held at FL: the oracle's gain splits into z's share and the switch's
@@ -483,6 +486,7 @@ def main(cfg: Config) -> dict:
                             switch_reference=False)
         kwargs = {**spec.method_kwargs(), "method": f"{cfg.method} [FL]"}
         held_at_fl = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                              split_cases=spec.split_cases(),
                               env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
                               **kwargs)
         results["reference_held_at_FL"] = {k: held_at_fl[k] for k in ("summary", "records")}

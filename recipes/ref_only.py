@@ -59,6 +59,7 @@ def main(cfg: Config) -> dict:
     start = time.perf_counter()
     spec = RunSpec(dataclasses.asdict(cfg))
     results = evaluate(None, robot, splits=splits, validation=spec.validation(),
+                       split_cases=spec.split_cases(),
                        env_config=spec.eval_env_config())
     results.update({"run": name, "frames": 0, "updates": 0,
                     "wall_s": {"evaluate": round(time.perf_counter() - start, 1)}})

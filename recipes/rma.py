@@ -146,6 +146,7 @@ def main(cfg: Config) -> dict:
     # Evaluation as Ref+MetaRL's: Algorithm 2 with the student's z and leg head.
     student.eval()
     results = evaluate(student, robot, splits=spec.splits(), validation=spec.validation(),
+                       split_cases=spec.split_cases(),
                        env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, **spec.method_kwargs())
     if cfg.diagnose_ablations:
         results["diagnostics"] = diagnose(student, spec, robot, per_task=2 * cfg.diagnose_contexts,

@@ -19,6 +19,7 @@ from torch import nn
 from pipeline.deployment.loop import FORMAT, session
 from pipeline.evaluation.records import project_relative
 from pipeline.learn.buffers import transition_dim
+from pipeline.learn.tasks import heading
 from pipeline.world import keys
 from pipeline.world.command import ACTION_MEANINGS
 from pipeline.world.command_filter import FilterConfig
@@ -128,7 +129,7 @@ def deploy_config(agent, robot, run_config: dict, checkpoint: str) -> dict:
         "latent_dim": int(agent.config.latent_dim), "adapt_steps": int(run_config["adapt_steps"]),
         "legs": list(LEGS), "initial_reference_leg": "FL",
         "speed": float(run_config["speed"]),
-        "heading": float(np.pi / 4 if run_config.get("experiment") == "diagonal" else 0.0),
+        "heading": float(heading(run_config.get("experiment", "forward"))),
         "gait": dataclasses.asdict(GaitParams()),
         "graphs": GRAPHS,
     }

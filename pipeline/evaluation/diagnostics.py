@@ -290,8 +290,9 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
                         "probe_leg": probe_accuracy(contexts["z"], contexts["true_leg"]),
                         "kl_per_dim": kl_per_dim(contexts["z"], contexts["var"])})
     if ablations:
+        own = (spec.split_cases() or {}).get("train")  # the experiment's training cases, else Fig. 3's
         out["ablations"] = {"train": z_ablations(agent, spec, robot, tasks, seeds=ablation_seeds,
-                                                 progress=bar)}
+                                                 cases=tuple(own or CASES), case_values=own, progress=bar)}
         if fl_tasks:
             out["ablations"]["FL_tasks"] = z_ablations(agent, spec, robot, fl_tasks, seeds=ablation_seeds,
                                                        progress=bar)

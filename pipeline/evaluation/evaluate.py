@@ -28,10 +28,12 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
              seeds=(0, 1, 2), adapt_steps: int = 50, cases=tuple(CASES), method: str = "Ref+MetaRL",
              use_context: bool = True, residual: str = "joint",
              residual_bound: float = DEFAULT_RESIDUAL_BOUND, controller=None,
-             validation: dict | None = None) -> dict:
+             validation: dict | None = None, split_cases: dict | None = None) -> dict:
     """Ref-Only and the learned ``method`` on every task of ``splits`` at each case, and on the
     ``validation`` split (``pipeline.learn.tasks.validation_split``: its tasks at its own cases;
-    records of split ``validation``, in the same episode sets) when given.
+    records of split ``validation``, in the same episode sets) when given. Every split runs at
+    ``cases`` (Fig. 3's), or at its own where ``split_cases`` (``{split: {case: values}}``, an
+    experiment's, ``pipeline.learn.tasks.split_cases``) gives them.
 
     The learned policy runs with Algorithm 2 when ``use_context``, else with z = 0 and
     reference leg FL (the SAC baselines); ``residual`` names the action's meaning.
@@ -41,8 +43,12 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     """
     if agent is None and controller is None:
         method, seeds = BASELINE, ()
-    jobs = [(split, joint, case) for split, joints in splits.items() for joint in joints for case in cases]
-    case_angles = {c: CASES[c] for c in cases}
+    per_split = ({split: dict(split_cases[split]) for split in splits} if split_cases is not None else
+                 {split: {c: CASES[c] for c in cases} for split in splits})
+    jobs = [(split, task, case)
+            for split, tasks in splits.items() for task in tasks for case in per_split[split]]
+    case_angles = {c: v for table in per_split.values() for c, v in table.items()}
+    evaluated_cases = dict(case_angles)
     if validation is not None:
         jobs += [(VALIDATION, task, case) for task in validation["tasks"] for case in validation["cases"]]
         case_angles.update(validation["cases"])
@@ -98,7 +104,9 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     }
     out = {"method": method, "records": records, "summary": summary, "recognizer": recognizer,
            "seeds": list(seeds), "adapt_steps": adapt_steps,
-           "cases": {c: CASES[c] for c in cases}, "splits": {k: list(v) for k, v in splits.items()}}
+           "cases": evaluated_cases, "splits": {k: list(v) for k, v in splits.items()}}
+    if split_cases is not None:
+        out["split_cases"] = {split: list(table) for split, table in per_split.items()}
     if validation is not None:  # apart from "splits"/"cases", which stay Fig. 3's (its figures read them)
         out[VALIDATION] = {"tasks": list(validation["tasks"]), "cases": dict(validation["cases"])}
     return out

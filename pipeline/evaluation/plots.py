@@ -64,6 +64,18 @@ def _runs(t: np.ndarray, on: np.ndarray, dt: float) -> list[tuple[float, float]]
     return runs
 
 
+def case_text(values: dict) -> str:
+    """A case's values for a title: ``ab 0.0, hip -0.9, knee 1.8 rad`` (stuck angles by joint type),
+    or per kind its distinct values (``weak 0.25, free, offset 0.2``) for a case of several kinds."""
+    if not any(isinstance(v, dict) for v in values.values()):
+        return ", ".join(f"{k} {v}" for k, v in values.items()) + " rad"
+    parts = []
+    for kind, table in values.items():
+        distinct = sorted({float(v) for v in table.values()})
+        parts.append(kind if distinct == [0.0] else f"{kind} {'/'.join(f'{v:g}' for v in distinct)}")
+    return ", ".join(parts)
+
+
 def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = None) -> None:
     """Fig. 3 style: MELV and MERP per stuck joint (train tasks, then test), one bar per method.
 
@@ -72,17 +84,21 @@ def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = 
     records = results["records"]
     cases = list(results["cases"])
     tasks = [t for split in results["splits"].values() for t in split]
+    # An experiment with its own cases per split (``split_cases``): each case's panel holds the
+    # tasks of the split it belongs to, which may repeat another split's tasks at other values.
+    owner = {c: s for s, owned in results.get("split_cases", {}).items() for c in owned}
     methods = methods or list(dict.fromkeys(r["method"] for r in records))
     fig, axes = plt.subplots(2, len(cases), figsize=(6 * len(cases), 7.5), layout="constrained",
                              squeeze=False)
     width = 0.8 / max(len(methods), 1)
-    x = np.arange(len(tasks))
     for col, case in enumerate(cases):
+        panel_tasks = list(results["splits"][owner[case]]) if case in owner else tasks
+        x = np.arange(len(panel_tasks))
         for row, metric in enumerate(("MELV", "MERP")):
             ax = axes[row, col]
             for k, method in enumerate(methods):
                 vals, lo, hi = [], [], []
-                for task in tasks:
+                for task in panel_tasks:
                     rec = next((r for r in records if r["task"] == task and r["case"] == case
                                 and r["method"] == method), None)
                     v = rec[metric] if rec else np.nan
@@ -96,14 +112,14 @@ def plot_fig3(results: dict, path: str, title: str, methods: list[str] | None = 
                 ax.bar(x + (k - (len(methods) - 1) / 2) * width, vals, width, yerr=[lo, hi], capsize=2,
                        label=method, color=method_color(method, k))
             n_train = len(next(iter(results["splits"].values())))
-            if len(results["splits"]) > 1:
+            if len(results["splits"]) > 1 and case not in owner:
                 ax.axvline(n_train - 0.5, color="grey", lw=0.8, ls="--")
-            ax.set_xticks(x, tasks, rotation=30)
+            ax.set_xticks(x, panel_tasks, rotation=30)
             ax.set_ylim(0, 1.05)
             ax.set_ylabel(f"{metric} (mean of r{1 if metric == 'MELV' else 2}, 0..1)")
-            angles = ", ".join(f"{k} {v}" for k, v in results["cases"][case].items())
-            ax.set_title(f"Case {case} ({angles} rad): {metric}")
-            ax.set_xlabel("stuck joint (left of dashed line: train tasks; right: test tasks)"
+            ax.set_title(f"Case {case} ({case_text(results['cases'][case])}): {metric}")
+            ax.set_xlabel(f"task ({owner[case]} split)" if case in owner else
+                          "stuck joint (left of dashed line: train tasks; right: test tasks)"
                           if len(results["splits"]) > 1 else "stuck joint (every task trained on)")
     # One legend below the panels: inside, it hid the bars of some tasks.
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center",

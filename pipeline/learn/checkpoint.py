@@ -42,6 +42,26 @@ def snapshot(parts: dict, counters: dict, *, faults, log: MetricLog, timer: RunC
             "history": dict(log.history), "timer": dict(timer.totals)}
 
 
+SHAPING_FIELDS = ("loss", "critic", "num_critics", "critic_subset", "use_context", "latent_dim")
+"""Config fields that shape what a checkpoint holds: a resume must keep them (a default that
+changed since the run started, such as ``critic``'s, would otherwise fail deep in a state dict)."""
+
+
+def check_resume_config(state: dict, config: dict, path: str) -> None:
+    """``CheckpointError`` (one line, naming the flag) when the run to resume differs from the
+    checkpoint's config in a ``SHAPING_FIELDS`` field; checkpoints without a config pass."""
+    saved = state.get("config")
+    if not isinstance(saved, dict):
+        return
+    for field in SHAPING_FIELDS:
+        if field in saved and field in config and saved[field] != config[field]:
+            name = field.replace("_", "-")
+            value = saved[field]
+            flag = (f"--{'' if value else 'no-'}{name}" if isinstance(value, bool) else f"--{name} {value}")
+            raise CheckpointError(f"checkpoint {path} trained with {field} {value!r}, this run asks "
+                                  f"for {config[field]!r}; resume with {flag}")
+
+
 def restore(state: dict, parts: dict, *, faults, log: MetricLog, timer: RunClock) -> tuple[int, int, int]:
     """Load a ``snapshot`` into the parts; returns (frames, rounds, updates). Checkpoints
     written before the timer was saved restart the time totals from zero."""

@@ -6,12 +6,11 @@ rollouts rebuild a run from the dict alone and never import a recipe.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.checkpoint import load_checkpoint
-from pipeline.learn.tasks import task_splits, validation_split
+from pipeline.learn.tasks import heading, split_cases, task_splits, validation_split
 from pipeline.world.command import DEFAULT_RESIDUAL_BOUND
 from pipeline.world.env_config import EnvConfig
 from pipeline.world.robots import make_robot
@@ -31,6 +30,11 @@ class RunSpec:
         """The validation split the run's evaluation reports (``tasks.validation_split``)."""
         return validation_split(self.config["experiment"])
 
+    def split_cases(self) -> dict | None:
+        """Per split, the evaluation's cases where the experiment has its own (``tasks.split_cases``);
+        None: Fig. 3's for every split."""
+        return split_cases(self.config["experiment"])
+
     @property
     def adapt_steps(self) -> int:
         return int(self.config["adapt_steps"])
@@ -42,10 +46,9 @@ class RunSpec:
 
     def eval_env_config(self) -> EnvConfig:
         c = self.config
-        heading = math.pi / 4 if c["experiment"] == "diagonal" else 0.0
         sim = SimConfig(terrain=c.get("terrain", "flat"), command_ramp=self.command_ramp)
-        return EnvConfig(sim=sim,
-                         episode_seconds=c["eval_seconds"], speed=c["speed"], heading=heading)
+        return EnvConfig(sim=sim, episode_seconds=c["eval_seconds"], speed=c["speed"],
+                         heading=heading(c["experiment"]))
 
     @property
     def method(self) -> str:

@@ -1,4 +1,5 @@
-"""Which tasks a run trains and is evaluated on: the experiments' task sets.
+"""Which tasks a run trains and is evaluated on, read from its experiment
+(``pipeline.learn.experiments``: one file per experiment).
 
 Below both the config checks (``validation``) and the saved-config reader (``runspec``),
 which each need them.
@@ -6,24 +7,19 @@ which each need them.
 
 from __future__ import annotations
 
+from pipeline.learn.experiments import experiments, get_experiment
 from pipeline.world.errors import ConfigError
-from pipeline.world.faults import DIAGONAL_TASKS, FORWARD_TEST, FORWARD_TRAIN, VALIDATION_CASES, combo_splits
 
-TASK_SETS = ("forward", "diagonal", *(f"stuck{k}" for k in range(1, 7)))
-"""forward and diagonal (the paper's single-joint experiments); stuckK: Fig. 11's tasks of
-K stuck joints (``pipeline.world.faults.combo_splits``)."""
+TASK_SETS = tuple(experiments())
+"""Every ``--experiment`` choice: forward and diagonal (the paper's single-joint experiments),
+stuckK (Fig. 11's tasks of K stuck joints), hidden (faults one state shows little of)."""
 
 
 def task_splits(experiment: str) -> dict[str, tuple[str, ...]]:
     """Forward: train on the FL/FR hips and knees, test on HL/HR. Diagonal: all 12 joints.
-    stuckK: K stuck joints per task, 8 drawn combinations to train on and 8 held out."""
-    if experiment == "forward":
-        return {"train": FORWARD_TRAIN, "test": FORWARD_TEST}
-    if experiment == "diagonal":
-        return {"train": DIAGONAL_TASKS}
-    if experiment in TASK_SETS and experiment.startswith("stuck"):
-        return combo_splits(int(experiment[len("stuck"):]))
-    raise ConfigError(f"unknown experiment {experiment!r}; valid choices: {', '.join(TASK_SETS)}")
+    stuckK: K stuck joints per task, 8 drawn combinations to train on and 8 held out. Hidden: the
+    front hips and knees weak, free or offset, held out by value (its ``split_cases``)."""
+    return dict(get_experiment(experiment).splits)
 
 
 VALIDATION = "validation"
@@ -34,17 +30,26 @@ def validation_split(experiment: str) -> dict | None:
     """The experiment's validation split, what settings are chosen on: ``{"tasks", "cases"}``. For
     forward, the training joints at ``VALIDATION_CASES`` (angles Fig. 3's cases do not use); None
     for the experiments without one."""
-    task_splits(experiment)  # an unknown experiment fails here, as everywhere
-    if experiment == "forward":
-        return {"tasks": list(FORWARD_TRAIN), "cases": {k: dict(v) for k, v in VALIDATION_CASES.items()}}
-    return None
+    return get_experiment(experiment).validation()
+
+
+def split_cases(experiment: str) -> dict[str, dict] | None:
+    """Per split, the evaluation's cases (``{split: {case: values}}``) where the experiment has its
+    own; None where every split runs at Fig. 3's cases."""
+    exp = get_experiment(experiment)
+    return exp.cases() if exp.split_cases else None
+
+
+def heading(experiment: str) -> float:
+    """The experiment's commanded heading (rad): pi/4 for diagonal, else 0."""
+    return get_experiment(experiment).heading
 
 
 def training_tasks(experiment: str, train_tasks: str) -> list[str]:
     """The tasks a run trains on: the experiment's training tasks (``train``), all its tasks
     (``all``), or one of them by name (a per-task expert, e.g. the DT's); ``ConfigError`` else."""
     splits = task_splits(experiment)
-    every = [t for split in splits.values() for t in split]
+    every = list(dict.fromkeys(t for split in splits.values() for t in split))
     if train_tasks == "train":
         return list(splits["train"])
     if train_tasks == "all":

@@ -270,6 +270,26 @@ def test_a_fault_kind_registered_from_a_test_trains_in_a_smoke_run(tmp_path, mon
     assert (Path(out["run_dir"]) / "results.json").is_file()
 
 
+def test_the_hidden_experiment_trains_its_kinds_and_evaluates_at_its_own_cases(tmp_path):
+    """``--experiment hidden``: the twelve front-leg tasks of three kinds train, and every split is
+    evaluated at the experiment's own cases, never at Fig. 3's."""
+    from pipeline.learn.tasks import split_cases, task_splits, validation_split
+
+    out = _micro(tmp_path, "hidden", "--experiment", "hidden")
+    results = json.loads((Path(out["run_dir"]) / "results.json").read_text())
+    own = split_cases("hidden")
+    assert results["split_cases"] == {split: list(cases) for split, cases in own.items()}
+    by_split = {}
+    for r in results["records"]:
+        by_split.setdefault(r["split"], set()).add((r["task"], r["case"]))
+    for split in ("train", "test"):
+        assert by_split[split] == {(t, c) for t in task_splits("hidden")[split] for c in own[split]}
+    validation = validation_split("hidden")
+    assert by_split["validation"] == {(t, c) for t in validation["tasks"] for c in validation["cases"]}
+    assert not set(results["cases"]) & {"one", "two"}
+    assert (Path(out["run_dir"]) / "fig3_bars.png").is_file()
+
+
 def test_a_fault_kind_that_cannot_train_is_one_error_line(tmp_path, monkeypatch, capsys):
     recipe = _recipe()
     code, _, err = run_cli(recipe.cli, ["--preset", "smoke", "--fault-kind", "rusty", "--runs-dir",
@@ -318,9 +338,9 @@ def test_training_with_onset_in_part_of_the_episodes_runs_and_records_it(tmp_pat
     assert config["onset_fraction"] == 0.5 and config["onset_range"] == [0.2, 1.5]
 
 
-@pytest.mark.parametrize("critic", ["twin", "ensemble_v", "ensemble"])
+@pytest.mark.parametrize("critic", ["twin_v", "ensemble_v", "ensemble"])
 def test_each_critic_form_trains_and_its_checkpoint_loads_as_a_policy(tmp_path, critic):
-    """The default form (twin_v) is the micro run above; the others, with 4 Q nets for an ensemble."""
+    """The default form (twin) is the micro run above; the others, with 4 Q nets for an ensemble."""
     from pipeline.evaluation.policies import load_policy, untrained_policy
     from pipeline.learn.checkpoint import CHECKPOINT_FORMAT
 
