@@ -7,7 +7,7 @@ Every number of the results table (runs, A1 test MELV IQM with its 95 % interval
 MELV) comes from ``results/comparison-quick/comparison.json`` and
 ``results/comparison-quick-lite3/comparison.json`` (``reliable.splits.test.aggregates``, ``summary``);
 the ``make train`` row and the headline's four numbers from
-``results/encoder/forward-default-seed0/results.json``. The words around them stay as written.
+``results/critic-study/make-train/make-train-twin/results.json``. The words around them stay as written.
 ``tests/test_readme_numbers.py`` fails when the README differs from its render.
 """
 
@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 A1 = ROOT / "results" / "comparison-quick" / "comparison.json"
 LITE3 = ROOT / "results" / "comparison-quick-lite3" / "comparison.json"
-MAKE_TRAIN = ROOT / "results" / "encoder" / "forward-default-seed0" / "results.json"
+MAKE_TRAIN = ROOT / "results" / "critic-study" / "make-train" / "make-train-twin" / "results.json"
 HEADER = "| method | what it is | A1 runs | A1 test MELV | A1 test MERP | Lite3 test MELV |"
 BASELINE = "Ref-Only"
 METHOD = "Ref+MetaRL"
