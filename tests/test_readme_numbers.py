@@ -3,6 +3,7 @@
 README, fails here with the row and column named."""
 
 import importlib.util
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,7 +28,9 @@ def test_an_edited_table_number_is_named_by_row_and_column_and_the_render_restor
 
 
 def test_an_edited_headline_number_is_named():
-    edited = README.replace("reaches test MELV **0.756**", "reaches test MELV **0.766**", 1)
+    shown = re.search(r"reaches test MELV \*\*(\d\.\d{3})\*\*", README).group(1)
+    wrong = f"{float(shown) + 0.01:.3f}"
+    edited = README.replace(f"reaches test MELV **{shown}**", f"reaches test MELV **{wrong}**", 1)
     assert edited != README
     text, differences = readme_numbers.render(edited)
-    assert differences == ["headline, method test MELV: README 0.766, files 0.756"] and text == README
+    assert differences == [f"headline, method test MELV: README {wrong}, files {shown}"] and text == README

@@ -37,13 +37,14 @@ def test_allow_mixed_overrules_a_field_and_returns_it_for_the_summary():
 
 
 def test_a_critic_form_is_a_method_under_its_own_label_and_never_pooled_under_one():
-    arms = [_run("meta_sac", "twin_v0"), _run("meta_sac", "twin0", critic="twin", method="Ref+MetaRL [twin]"),
+    arms = [_run("meta_sac", "twin0"),
+            _run("meta_sac", "twin_v0", critic="twin_v", method="Ref+MetaRL [twin_v]"),
             _run("part_sac", "ens0", critic="ensemble", num_critics=10, method="Ref+PartSAC [ensemble]"),
             _run("meta_redq", "mredq0", critic="ensemble")]
     assert mixed_fields(arms) == {}
-    pooled = [_run("meta_sac", "a"), _run("meta_sac", "b", seed=1, critic="twin"),
+    pooled = [_run("meta_sac", "a"), _run("meta_sac", "b", seed=1, critic="twin_v"),
               _run("meta_redq", "c"), _run("meta_redq", "d", seed=1, num_critics=4)]
-    assert mixed_fields(pooled) == {"critic": {"a": "twin_v", "b": "twin"}, "num_critics": {"c": 10, "d": 4}}
+    assert mixed_fields(pooled) == {"critic": {"a": "twin", "b": "twin_v"}, "num_critics": {"c": 10, "d": 4}}
 
 
 def test_runs_of_two_commits_are_mixed():
