@@ -15,7 +15,7 @@ faulty joint each, its value drawn from the kind's training range at the curricu
 * ``hidden``: ``--experiment hidden``'s twelve training tasks (``pipeline/learn/experiments/
   hidden.py``), each episode at one of its validation or test cases, the faults it is judged on.
 
-Three inputs, each labelled with the faulty joint:
+Four inputs, each labelled with the episode's class (its faulty joint, and its kind where several):
 
 * ``state``: one clean 37-dim state, every 10th step after the first second;
 * ``policy_input``: the same state with Table III's noise, what a memoryless actor reads;

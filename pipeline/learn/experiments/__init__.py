@@ -9,6 +9,7 @@ list needs a line.
 
 from __future__ import annotations
 
+import copy
 import importlib
 import pkgutil
 from dataclasses import dataclass, field
@@ -36,20 +37,15 @@ class Experiment:
 
     def cases(self) -> dict[str, dict]:
         """Every split's evaluation cases: ``{split: {case: values}}``."""
-        if not self.split_cases:
-            return {split: {k: _copy(v) for k, v in CASES.items()} for split in self.splits}
-        return {split: {k: _copy(v) for k, v in self.split_cases[split].items()} for split in self.splits}
+        source = self.split_cases or dict.fromkeys(self.splits, CASES)
+        return {split: copy.deepcopy(source[split]) for split in self.splits}
 
     def validation(self) -> dict | None:
         """``{"tasks", "cases"}``, or None for an experiment without a validation split."""
         if not self.validation_tasks:
             return None
         return {"tasks": list(self.validation_tasks),
-                "cases": {k: _copy(v) for k, v in self.validation_cases.items()}}
-
-
-def _copy(value):
-    return {k: _copy(v) for k, v in value.items()} if isinstance(value, dict) else value
+                "cases": copy.deepcopy(self.validation_cases)}
 
 
 _REGISTRY: dict[str, Experiment] = {}
