@@ -29,6 +29,7 @@ from tqdm import tqdm
 from pipeline.cli import parse_config, run_recipe
 from pipeline.envs.stack import env_for_share
 from pipeline.evaluation.diagnostics import (
+    DiagnoseBeside,
     adaptation_contexts,
     adaptation_contexts_job,
     add_adaptation_contexts,
@@ -459,7 +460,7 @@ def main(cfg: Config) -> dict:
         bar.set_postfix(shown)
         timer.add("train", time.perf_counter() - started)  # the loop's wall time
         every = cfg.diagnose_every if cfg.use_context else 0
-        if every and rounds // every > done // every:
+        if every and rounds // every > done // every and rounds < total_rounds:  # the last: the closing one's
             with timer("diagnose"):  # outside "train": the loop's own time stays comparable
                 log.log(diagnostic_metrics(diagnose(agent, spec, robot, per_task=cfg.diagnose_contexts,
                                                     ablations=False)), frames)
@@ -474,26 +475,32 @@ def main(cfg: Config) -> dict:
     plot_learning_curves(log.history, robots, os.path.join(run_dir, "learning_curves.png"),
                          f"{cfg.method} on {robot.name}, seed {cfg.seed}")
 
-    # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method.
+    # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the method; the
+    # closing diagnostics beside it in one more process (each needs a core for a minute or two).
     agent.eval()
-    results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
-                       split_cases=spec.split_cases(),
-                       env_config=spec.eval_env_config(),
-                       seeds=cfg.eval_seeds, **spec.method_kwargs())
+    closing = None
+    if cfg.use_context or (oracle and cfg.diagnose_ablations):  # the oracle's: its z ablated
+        closing = DiagnoseBeside(agent, spec, robot, fault_kind, per_task=2 * cfg.diagnose_contexts,
+                                 ablations=cfg.diagnose_ablations, show_progress=True)
+    with timer("evaluate"):
+        results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                           split_cases=spec.split_cases(),
+                           env_config=spec.eval_env_config(),
+                           seeds=cfg.eval_seeds, **spec.method_kwargs())
     if oracle:  # again with the RAG held at FL: the oracle's gain splits into z's share and the switch's
         def held(legs):
             return Adaptive(agent, adapt_steps=cfg.adapt_steps, true_legs=legs, use_context=False,
                             switch_reference=False)
         kwargs = {**spec.method_kwargs(), "method": f"{cfg.method} [FL]"}
-        held_at_fl = evaluate(agent, robot, splits=splits, validation=spec.validation(),
-                              split_cases=spec.split_cases(),
-                              env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
-                              **kwargs)
+        with timer("evaluate"):
+            held_at_fl = evaluate(agent, robot, splits=splits, validation=spec.validation(),
+                                  split_cases=spec.split_cases(),
+                                  env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
+                                  **kwargs)
         results["reference_held_at_FL"] = {k: held_at_fl[k] for k in ("summary", "records")}
-    if cfg.use_context or (oracle and cfg.diagnose_ablations):  # the oracle's: its z ablated
-        with timer("diagnose"):
-            results["diagnostics"] = diagnose(agent, spec, robot, per_task=2 * cfg.diagnose_contexts,
-                                              ablations=cfg.diagnose_ablations, show_progress=True)
+    if closing is not None:
+        with timer("diagnose"):  # the wait for it, once the evaluation is done
+            results["diagnostics"] = closing.result()
     results.update({"run": name, "frames": frames, "updates": updates, "torch_threads": threads,
                     "learner_thread_trips": learner.trips,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})

@@ -25,7 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.cli import parse_config, run_recipe
-from pipeline.evaluation.diagnostics import diagnose
+from pipeline.evaluation.diagnostics import DiagnoseBeside
 from pipeline.evaluation.evaluate import evaluate
 from pipeline.evaluation.methods import Method, register
 from pipeline.evaluation.records import project_relative
@@ -39,6 +39,7 @@ from pipeline.learn.runspec import RunSpec, agent_from_payload
 from pipeline.learn.tasks import training_tasks
 from pipeline.learn.validation import POSITIVE, at_least, ranged, validate_config
 from pipeline.world.errors import ConfigError
+from pipeline.world.faults import FAULT_KINDS
 from recipes import meta_sac, oracle
 
 VALIDATION_SEED = STUDENT_SEED + 5_000
@@ -145,12 +146,14 @@ def main(cfg: Config) -> dict:
 
     # Evaluation as Ref+MetaRL's: Algorithm 2 with the student's z and leg head.
     student.eval()
+    closing = (DiagnoseBeside(student, spec, robot, FAULT_KINDS[spec.config["fault_kind"]],
+                              per_task=2 * cfg.diagnose_contexts, ablations=True, show_progress=True)
+               if cfg.diagnose_ablations else None)  # beside the evaluation, in one more process
     results = evaluate(student, robot, splits=spec.splits(), validation=spec.validation(),
                        split_cases=spec.split_cases(),
                        env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, **spec.method_kwargs())
-    if cfg.diagnose_ablations:
-        results["diagnostics"] = diagnose(student, spec, robot, per_task=2 * cfg.diagnose_contexts,
-                                          ablations=True, show_progress=True)
+    if closing is not None:
+        results["diagnostics"] = closing.result()
     teacher_results = os.path.join(os.path.dirname(os.path.dirname(teacher_path)), "results.json")
     teacher_results = project_relative(teacher_results) if os.path.isfile(teacher_results) else None
     results.update({

@@ -5,9 +5,10 @@ A run's training loop is ``wall_s["train"]`` where the recipe records it (the mo
 recipes and the DT), else the sum of the loop's recorded parts, ``LOOP_PARTS``: collection
 plus model fitting for the model-based recipes, which alternate the two, and collection plus
 updates for model-free runs written before ``train`` was recorded. Evaluation and
-diagnostics are added where a recipe records them; the model-free recipes do not time their
-final evaluation, so a whole run is longer than its loop by a few minutes that this table
-cannot show.
+diagnostics are added where a recipe records them. Model-free runs written before meta-SAC
+timed its final evaluation record none, so such a run is longer than its loop by a few minutes
+that this table cannot show. Since the closing diagnostics run beside the evaluation, a run's
+``diagnose`` is its mid-run diagnostics plus the wait for the closing ones after it.
 """
 
 from __future__ import annotations

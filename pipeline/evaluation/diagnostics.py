@@ -21,6 +21,7 @@ Every number here comes from fresh simulators, never from a replay or context bu
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 import torch
@@ -110,23 +111,22 @@ def add_adaptation_contexts(store, collected: list | None) -> bool:
 
 def adaptation_contexts_job(agent_state: dict, config: dict, tasks, per_task: int, seed: int,
                             fault_kind=None) -> list | None:
-    """``adaptation_contexts`` in another process (``pipeline.learn.background``): the agent is
-    rebuilt from its config (a run's config dict) and ``agent_state``, the robot from the config;
-    ``fault_kind``, the run's ``FaultKind``, joins that process's registry if it is not there
-    (a kind registered at run time in the learner's process)."""
-    from pipeline.learn.agent import Agent
-    from pipeline.learn.runspec import RunSpec
+    """``adaptation_contexts`` in another process (``pipeline.learn.background``), on the agent
+    ``rebuilt`` from ``agent_state`` and a run's config dict."""
+    agent, robot, spec = rebuilt(agent_state, config, fault_kind)
+    return adaptation_contexts(agent, spec, robot, tasks, per_task, seed)
+
+
+def rebuilt(agent_state: dict, config: dict, fault_kind=None):
+    """(agent, robot, RunSpec) in another process: the agent from a run's config dict and
+    ``agent_state``, the robot from the config. ``fault_kind``, the run's ``FaultKind``, joins that
+    process's registry if it is not there (a kind registered at run time in the learner's process)."""
+    from pipeline.learn.runspec import agent_from_payload
     from pipeline.world.faults import FAULT_KINDS
-    from pipeline.world.robots import make_robot
 
     if fault_kind is not None:
         FAULT_KINDS.setdefault(fault_kind.name, fault_kind)
-
-    spec = RunSpec(config)
-    agent = Agent(spec.agent_config())
-    agent.load_state_dict(agent_state)
-    return adaptation_contexts(agent, spec, make_robot(config["robot"], config.get("urdf")), tasks,
-                               per_task, seed)
+    return agent_from_payload({"config": config, "agent": agent_state})
 
 
 def recognizer_report(true_leg: np.ndarray, predicted_leg: np.ndarray) -> dict:
@@ -257,18 +257,18 @@ def switch_recovery(rows: dict) -> dict:
 
 
 def diagnose(agent, spec, robot, *, per_task: int = 25, ablation_seeds=(0,), ablations: bool = True,
-             show_progress: bool = False) -> dict:
+             show_progress: bool = False, bar_position: int = 0) -> dict:
     """Every diagnostic of a context-using run on its training tasks (and, on the diagonal
     experiment, its FL-joint tasks apart: there the reference leg is injured at the start).
     The episodes seed torch's global generator; the caller's stream is restored after, so a
     training run that diagnoses itself draws the same numbers as one that does not."""
     with torch.random.fork_rng():
         return _diagnose(agent, spec, robot, per_task=per_task, ablation_seeds=ablation_seeds,
-                         ablations=ablations, show_progress=show_progress)
+                         ablations=ablations, show_progress=show_progress, bar_position=bar_position)
 
 
 def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: bool,
-              show_progress: bool) -> dict:
+              show_progress: bool, bar_position: int) -> dict:
     from tqdm import tqdm
 
     tasks = list(spec.splits()["train"])
@@ -279,7 +279,7 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
     ablated = (1 + bool(fl_tasks) + (validation is not None)) if ablations else 0
     sets = (0 if oracle else len(tasks)) + modes * len(ablation_seeds) * ablated
     bar = tqdm(total=sets, desc="diagnose (episode sets)", unit="set", dynamic_ncols=True,
-               disable=not show_progress)
+               disable=not show_progress, position=bar_position)
     out = {"tasks": tasks}
     if not oracle:
         contexts = held_out_contexts(agent, spec, robot, tasks, per_task, progress=bar, skip_fallen=True)
@@ -304,6 +304,43 @@ def _diagnose(agent, spec, robot, *, per_task: int, ablation_seeds, ablations: b
         out["switch"] = {split: switch_recovery(rows) for split, rows in out["ablations"].items()}
     bar.close()
     return out
+
+
+def diagnose_job(agent_state: dict, config: dict, fault_kind, kwargs: dict) -> dict:
+    """``diagnose`` in another process, on the agent ``rebuilt`` there; its bar on the line below
+    the caller's."""
+    agent, robot, spec = rebuilt(agent_state, config, fault_kind)
+    return diagnose(agent, spec, robot, **kwargs, bar_position=1)
+
+
+class DiagnoseBeside:
+    """A run's closing ``diagnose``, started now in one spawned process while the caller evaluates;
+    ``result()`` waits for it. The two are the last minutes of a run, and each needs one core.
+
+    The job reads a copy of the weights at construction, and its episodes seed their own streams,
+    so the result is the one ``diagnose`` would give in this process at one torch thread (tested).
+    A fault kind that does not pickle (one defined in a function) runs it here at ``result()``."""
+
+    def __init__(self, agent, spec, robot, fault_kind=None, **kwargs):
+        from pipeline.learn.background import BackgroundJobs, can_ship
+
+        self._jobs = None
+        self._here = functools.partial(diagnose, agent, spec, robot, **kwargs)
+        if can_ship(fault_kind):
+            self._jobs = BackgroundJobs(diagnose_job, lag=1)
+            state = {k: v.detach().clone() for k, v in agent.state_dict().items()}
+            self._jobs.submit(0, state, spec.config, fault_kind, kwargs)
+
+    def result(self) -> dict:
+        if self._jobs is None:
+            return self._here()
+        try:
+            (out,) = self._jobs.drain(everything=True)
+        except Exception as err:  # the process died or its job failed
+            raise RunFailure(f"the closing diagnostics' process failed: {err}") from None
+        finally:
+            self._jobs.shutdown()
+        return out
 
 
 def diagnostic_metrics(diagnostics: dict) -> dict[str, float]:

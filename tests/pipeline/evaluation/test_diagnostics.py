@@ -286,3 +286,23 @@ def test_diagnose_of_a_policy_that_always_falls_reports_it_without_numbers(tmp_p
     assert out["fell_before_context"] == tasks and "recognizer" not in out and "kl_per_dim" not in out
     assert diagnostics.diagnostic_metrics(out) == {"diag/tasks_fell_before_context": float(len(tasks))}
     assert "so there is no z to diagnose" in diagnostics.format_diagnostics(out)
+
+
+def test_the_closing_diagnostics_beside_the_evaluation_equal_this_process_s(micro_runs):
+    # the recipe's last minutes: diagnose in a spawned process at one thread while it evaluates
+    agent, robot, spec = agent_from_checkpoint(str(Path(micro_runs.get()["run_dir"]) / "checkpoints/last.pt"))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        here = diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=True)
+    finally:
+        torch.set_num_threads(threads)
+    beside = diagnostics.DiagnoseBeside(agent, spec, robot, per_task=2, ablations=True)
+    with torch.no_grad():  # weights changed after the start: the job reads the copy it was given
+        for p in agent.parameters():
+            p.add_(1.0)
+    there = beside.result()
+    assert json.dumps(there, sort_keys=True, default=str) == json.dumps(here, sort_keys=True, default=str)
+    assert set(here["ablations"]) >= {"train"} and here["recognizer"]
+    changed = diagnostics.diagnose(agent, spec, robot, per_task=2, ablations=True)
+    assert json.dumps(changed, sort_keys=True, default=str) != json.dumps(here, sort_keys=True, default=str)
