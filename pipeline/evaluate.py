@@ -72,9 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     def controller(legs):
         return policy.online_controller(legs, online) if online else policy.controller(legs, env_config)
 
-    results = evaluate(policy.agent, robot, splits=cfg.splits(), validation=cfg.validation(),
-                       split_cases=cfg.split_cases(),
-                       env_config=env_config,
+    results = evaluate(policy.agent, robot, **{**cfg.evaluation(), "env_config": env_config},
                        seeds=tuple(args.seeds), method=policy.method, residual=policy.residual,
                        residual_bound=policy.residual_bound,
                        adapt_steps=int(cfg.config.get("adapt_steps", 50)),  # recorded in results.json

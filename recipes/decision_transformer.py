@@ -44,7 +44,7 @@ from pipeline.learn.run_setup import (
     run_name,
 )
 from pipeline.learn.runspec import RunSpec
-from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.tasks import training_tasks
 from pipeline.learn.validation import (
     FRACTION,
     LOGGERS,
@@ -275,10 +275,8 @@ def main(cfg: Config) -> dict:
         return DTController(policy, target_return=target, context=cfg.context)
 
     with timer("evaluate"):
-        results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
-                           split_cases=spec.split_cases(),
-                           env_config=spec.eval_env_config(),
-                           seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
+        results = evaluate(None, robot, **spec.evaluation(), seeds=cfg.eval_seeds, method=cfg.method,
+                           residual=cfg.residual,
                            residual_bound=cfg.residual_bound, controller=controller)
     results.update({"run": name, "updates": updates, "target_return": target, "frames": 0,
                     "dataset": {k: v for k, v in manifest.items() if k != "experts"},

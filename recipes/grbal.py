@@ -49,7 +49,7 @@ from pipeline.learn.run_setup import (
     run_name,
 )
 from pipeline.learn.runspec import RunSpec
-from pipeline.learn.tasks import task_splits, training_tasks
+from pipeline.learn.tasks import training_tasks
 from pipeline.learn.validation import (
     LOGGERS,
     NON_NEGATIVE,
@@ -222,10 +222,8 @@ def main(cfg: Config) -> dict:
     spec = RunSpec(config)
     eval_config = spec.eval_env_config()
     with timer("evaluate"):
-        results = evaluate(None, robot, splits=task_splits(cfg.experiment), validation=spec.validation(),
-                           split_cases=spec.split_cases(),
-                           env_config=eval_config,
-                           seeds=cfg.eval_seeds, method=cfg.method, residual=cfg.residual,
+        results = evaluate(None, robot, **spec.evaluation(), seeds=cfg.eval_seeds, method=cfg.method,
+                           residual=cfg.residual,
                            residual_bound=cfg.residual_bound,
                            controller=lambda legs: make_controller(config, learner, eval_config.target_vel))
     results.update({"run": name, "frames": frames, "updates": updates,

@@ -56,7 +56,7 @@ from pipeline.learn.run_setup import (
     run_name,
 )
 from pipeline.learn.runspec import RunSpec
-from pipeline.learn.tasks import heading, task_splits, training_tasks
+from pipeline.learn.tasks import heading, training_tasks
 from pipeline.learn.threads import LearnerThreads
 from pipeline.learn.validation import (
     COLLECTED_RECOGNIZER_CONTEXTS,
@@ -322,7 +322,6 @@ def main(cfg: Config) -> dict:
     learner = LearnerThreads(cfg.thread_schedule, busy=threads,
                              idle=max(threads, min(os.cpu_count() or 1, threads + workers)))
     robot = make_robot(cfg.robot, cfg.urdf)
-    splits = task_splits(cfg.experiment)
     tasks = training_tasks(cfg.experiment, cfg.train_tasks)
     per_robot = cfg.task_sampling == "per_robot"
     n = len(tasks) if per_robot else cfg.num_robots
@@ -483,19 +482,14 @@ def main(cfg: Config) -> dict:
         closing = DiagnoseBeside(agent, spec, robot, fault_kind, per_task=2 * cfg.diagnose_contexts,
                                  ablations=cfg.diagnose_ablations, show_progress=True)
     with timer("evaluate"):
-        results = evaluate(agent, robot, splits=splits, validation=spec.validation(),
-                           split_cases=spec.split_cases(),
-                           env_config=spec.eval_env_config(),
-                           seeds=cfg.eval_seeds, **spec.method_kwargs())
+        results = evaluate(agent, robot, **spec.evaluation(), seeds=cfg.eval_seeds, **spec.method_kwargs())
     if oracle:  # again with the RAG held at FL: the oracle's gain splits into z's share and the switch's
         def held(legs):
             return Adaptive(agent, adapt_steps=cfg.adapt_steps, true_legs=legs, use_context=False,
                             switch_reference=False)
         kwargs = {**spec.method_kwargs(), "method": f"{cfg.method} [FL]"}
         with timer("evaluate"):
-            held_at_fl = evaluate(agent, robot, splits=splits, validation=spec.validation(),
-                                  split_cases=spec.split_cases(),
-                                  env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, controller=held,
+            held_at_fl = evaluate(agent, robot, **spec.evaluation(), seeds=cfg.eval_seeds, controller=held,
                                   **kwargs)
         results["reference_held_at_FL"] = {k: held_at_fl[k] for k in ("summary", "records")}
     if closing is not None:

@@ -23,7 +23,6 @@ from pipeline.learn.run_setup import (
     run_name,
 )
 from pipeline.learn.runspec import RunSpec
-from pipeline.learn.tasks import task_splits
 from pipeline.learn.validation import (
     NON_NEGATIVE,
     POSITIVE,
@@ -52,15 +51,12 @@ METHOD = register(Method.of(Config, color="C0", order=0))
 
 def main(cfg: Config) -> dict:
     validate_config(cfg)
-    splits = task_splits(cfg.experiment)
     robot = make_robot(cfg.robot, cfg.urdf)
     name = run_name(cfg, robot.name)
     run_dir = open_run_dir(cfg, name, checkpoints=False)
     start = time.perf_counter()
     spec = RunSpec(dataclasses.asdict(cfg))
-    results = evaluate(None, robot, splits=splits, validation=spec.validation(),
-                       split_cases=spec.split_cases(),
-                       env_config=spec.eval_env_config())
+    results = evaluate(None, robot, **spec.evaluation())
     results.update({"run": name, "frames": 0, "updates": 0,
                     "wall_s": {"evaluate": round(time.perf_counter() - start, 1)}})
     finish_run(results, run_dir, robot.name, name)

@@ -149,9 +149,7 @@ def main(cfg: Config) -> dict:
     closing = (DiagnoseBeside(student, spec, robot, FAULT_KINDS[spec.config["fault_kind"]],
                               per_task=2 * cfg.diagnose_contexts, ablations=True, show_progress=True)
                if cfg.diagnose_ablations else None)  # beside the evaluation, in one more process
-    results = evaluate(student, robot, splits=spec.splits(), validation=spec.validation(),
-                       split_cases=spec.split_cases(),
-                       env_config=spec.eval_env_config(), seeds=cfg.eval_seeds, **spec.method_kwargs())
+    results = evaluate(student, robot, **spec.evaluation(), seeds=cfg.eval_seeds, **spec.method_kwargs())
     if closing is not None:
         results["diagnostics"] = closing.result()
     teacher_results = os.path.join(os.path.dirname(os.path.dirname(teacher_path)), "results.json")

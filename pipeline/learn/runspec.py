@@ -35,6 +35,13 @@ class RunSpec:
         None: Fig. 3's for every split."""
         return split_cases(self.config["experiment"])
 
+    def evaluation(self) -> dict:
+        """What ``evaluation.evaluate.evaluate`` runs the experiment on, in its keywords: the splits,
+        the validation split, each split's own cases and the evaluation env. One place, so every
+        recipe and ``pipeline.evaluate`` evaluate an experiment alike."""
+        return {"splits": self.splits(), "validation": self.validation(), "split_cases": self.split_cases(),
+                "env_config": self.eval_env_config()}
+
     @property
     def adapt_steps(self) -> int:
         return int(self.config["adapt_steps"])

@@ -70,8 +70,8 @@ def test_the_registry_refuses_a_case_name_used_twice():
 def test_hidden_evaluation_runs_its_own_cases_not_fig3s():
     spec = RunSpec({"experiment": "hidden"})
     robot = make_robot("a1")
-    out = evaluate(None, robot, splits=spec.splits(), validation=spec.validation(),
-                   split_cases=spec.split_cases(), env_config=EnvConfig(episode_seconds=0.1))
+    # the recipes' one place for what an experiment is evaluated on; a short episode here
+    out = evaluate(None, robot, **{**spec.evaluation(), "env_config": EnvConfig(episode_seconds=0.1)})
     expected = {c for table in spec.split_cases().values() for c in table}
     assert set(out["cases"]) == expected and not expected & set(CASES)
     by_split = {}
