@@ -48,6 +48,7 @@ from pipeline.learn.background import BackgroundJobs, can_ship
 from pipeline.learn.buffers import TaskBuffers
 from pipeline.learn.checkpoint import check_resume_config, load_checkpoint, restore, save_checkpoint, snapshot
 from pipeline.learn.collection import make_rounds, round_stats
+from pipeline.learn.critic_forms import DEFAULT_CRITIC
 from pipeline.learn.run_log import MetricLog, RunClock
 from pipeline.learn.run_setup import (
     TrainConfig,
@@ -106,7 +107,7 @@ class Config(TrainConfig):
     loss: str = "meta_sac"
     """meta_sac (eqs. 2-7 on TorchRL's SACLoss, in the critic form ``critic`` names) or redq
     (TorchRL's REDQLoss; no context)."""
-    critic: str = "twin"
+    critic: str = DEFAULT_CRITIC
     """The meta_sac loss's critic form (pipeline/learn/critic_forms.py): twin (SAC v2: twin Q and
     their target nets, no V; the default, chosen on validation numbers by the critic study,
     results/critic-study), twin_v (the paper's: twin Q, a value net V and its target net),

@@ -29,6 +29,7 @@ from torch.utils.flop_counter import flop_registry
 from pipeline.benchmarks.timing import interleaved_rounds
 from pipeline.learn.agent import Agent, AgentConfig
 from pipeline.learn.buffers import transition_dim
+from pipeline.learn.critic_forms import DEFAULT_CRITIC
 from pipeline.learn.meta_sac import MetaSACLoss
 from pipeline.learn.update import make_optimizer, make_update_step
 from pipeline.world import keys
@@ -45,18 +46,23 @@ class Setting:
     precision: str
     reuse_passes: bool
     threads: int
+    critic: str = DEFAULT_CRITIC
+    """The loss's critic form (``pipeline/learn/critic_forms.py``)."""
 
 
 SETTINGS = {
-    "before": Setting("fp32", False, 1),
+    "before": Setting("fp32", False, 1, "twin_v"),
+    "bf16_twin_v": Setting("bf16", True, 1, "twin_v"),
     "fp32": Setting("fp32", True, 1),
     "bf16": Setting("bf16", True, 1),
     "fp32_2threads": Setting("fp32", True, 2),
     "bf16_2threads": Setting("bf16", True, 2),
 }
 """``before``: the step as ``make train`` ran it before this work (float32, every pass apart,
-the one learner thread beside the collection worker). The others share the passes; the learner
-has 1 thread while the worker collects and 2 while it waits (``pipeline.learn.threads``)."""
+the one learner thread beside the collection worker, the paper's critic with V). ``bf16_twin_v``:
+the bf16 step with that critic (the default before the critic study). The others are at the
+recipes' default critic; the learner has 1 thread while the worker collects and 2 while it
+waits (``pipeline.learn.threads``)."""
 
 GEMMS = ("mm", "addmm", "bmm")
 BACKWARD_FUNCTION = 1
@@ -97,7 +103,7 @@ def make_step(setting: Setting, config: AgentConfig = QUICK, seed: int = 0, *, u
     loss = MetaSACLoss(actor=agent.actor, qvalue=agent.qvalue, value=agent.value, encoder=agent.encoder,
                        recognizer=agent.recognizer, kl_weight=0.01, alpha_init=1e-3,
                        recognizer_trains_encoder=True, reuse_passes=setting.reuse_passes,
-                       use_context=use_context, **critic)
+                       use_context=use_context, **{"critic": setting.critic, **critic})
     optimizer = make_optimizer(loss, agent.actor, lr=3e-4, actor_lr=1e-4, adam="fused")
     step = make_update_step(loss, optimizer, loss.target_updater(5e-3), precision=setting.precision)
     td, context, legs, extra = quick_batch()
@@ -190,6 +196,7 @@ def bench_settings(settings: dict[str, Setting] = SETTINGS, *, steps: int = 10, 
             fn()  # warm-up
         calls = step_gemms(fn)
         out[name] = {"precision": settings[name].precision, "reuse_passes": settings[name].reuse_passes,
+                     "critic": settings[name].critic,
                      "threads": settings[name].threads, "gflop": sum(c[3] for c in calls) / 1e9,
                      "gemm_calls": len(calls),
                      "peak_gflops": {"fp32": gemm_peak(calls, torch.float32, reps=gemm_reps),

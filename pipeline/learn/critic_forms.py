@@ -46,6 +46,9 @@ CRITIC_FORMS = {form.name: form for form in (
 )}
 """Name -> form; ``twin_v`` is the paper's."""
 
+DEFAULT_CRITIC = "twin"
+"""Meta-SAC's default form, chosen on validation numbers by the critic study (results/critic-study)."""
+
 TWIN = 2
 """The twin forms' Q nets."""
 

@@ -72,10 +72,12 @@ def test_bench_settings_reports_peak_efficiency_and_parts_for_each_setting():
         assert row["achieved_gflops"] > 0 and row["efficiency"] > 0, name
         assert set(row["parts_ms"]) == {*PARTS, "rest"}, name
         # every labelled part of the step ran, backward included, so each has time charged to it
-        labelled = ("encoder", "critics", "actor", "value", "optimizer")
+        with_v = ("value",) if row["critic"] == "twin_v" else ()
+        labelled = ("encoder", "critics", "actor", "optimizer", *with_v)
         assert all(row["parts_ms"][p] > 0 for p in labelled), name
+    assert result["settings"]["bf16"]["parts_ms"]["value"] == 0  # the default critic has no V
     flops = {name: row["gflop"] for name, row in result["settings"].items()}
     # sharing the actor's pass saves its products; the precision and threads change no work
-    assert flops["fp32"] < flops["before"]
+    assert flops["fp32"] < flops["bf16_twin_v"] < flops["before"]  # no V; then the shared actor pass
     assert flops["bf16"] == pytest.approx(flops["fp32"]) == pytest.approx(flops["bf16_2threads"])
     assert result["settings"]["before"]["speedup_vs_before"] == pytest.approx(1.0)
