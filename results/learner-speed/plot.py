@@ -2,7 +2,10 @@
 
 learning.png: the training reward per step of each run against frames (fp32 and bf16, seeds
 0 and 1), a 10-round trailing mean (Fig. 4's series and smoothing). wall.png: where the loop's
-time went in the runs of `make train` before and after the change (results.json ``wall_s``)."""
+time went in the runs of `make train` before and after the change (results.json ``wall_s``).
+whole.png: the whole command's wall time (time.txt) of each before/after pair measured one
+after the other, split into the loop, the evaluation, the wait for the closing diagnostics and
+the rest (start-up, and for runs that do not time it, the evaluation)."""
 
 from __future__ import annotations
 
@@ -68,6 +71,50 @@ def wall() -> None:
     fig.savefig(os.path.join(HERE, "wall.png"), dpi=120)
 
 
+PAIRS = {"make train": ("final-before-make-train", "final-after-make-train"),
+         "diagonal, quick": ("final-before-diagonal", "final-after-diagonal")}
+
+
+def elapsed_s(run: str) -> float:
+    """The whole command's wall time from ``/usr/bin/time -v`` (time.txt), in seconds."""
+    with open(os.path.join(HERE, "runs", run, "time.txt")) as f:
+        line = next(ln for ln in f if "Elapsed (wall clock)" in ln)
+    seconds = 0.0
+    for part in line.rsplit(" ", 1)[1].strip().split(":"):
+        seconds = 60 * seconds + float(part)
+    return seconds
+
+
+def whole() -> None:
+    sides = ("before", "after")
+    rows = [(f"{pair}: {side}", run) for pair, runs in PAIRS.items() for side, run in zip(sides, runs)
+            if os.path.isfile(os.path.join(HERE, "runs", run, "time.txt"))]
+    if not rows:
+        return
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    for i, (_, run) in enumerate(rows):
+        with open(os.path.join(HERE, "runs", run, "results.json")) as f:
+            wall_s = json.load(f)["wall_s"]
+        total = elapsed_s(run)
+        parts = {"loop": wall_s["train"], "evaluation": wall_s.get("evaluate", 0.0),
+                 "diagnostics (wait)": wall_s.get("diagnose", 0.0)}
+        parts["rest"] = total - sum(parts.values())
+        left = 0.0
+        for j, (part, value) in enumerate(parts.items()):
+            ax.barh(i, value, left=left, color=f"C{j}", label=part if i == 0 else None)
+            left += value
+        ax.text(left + 15, i, f"{total / 60:.1f} min", va="center", fontsize=8)
+    ax.set_yticks(range(len(rows)), [label for label, _ in rows])
+    ax.invert_yaxis()
+    ax.set_xlim(0, 1.25 * ax.get_xlim()[1])
+    ax.set_xlabel("seconds, whole command (time.txt); parts from results.json wall_s")
+    ax.set_title("Before (a791f3f) and after, one after the other on one machine")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "whole.png"), dpi=120)
+
+
 if __name__ == "__main__":
     learning()
     wall()
+    whole()
