@@ -78,10 +78,6 @@ class FaultInjection(Transform):
             raise FaultError(f"curriculum level {level} is invalid; valid choices: 0..{NUM_LEVELS - 1}")
         self.level = int(level)
 
-    def set_fault(self, fault: Fault | Sequence[Fault] | None) -> None:
-        """Fix the fault (one, or one per robot) for the next resets; ``None`` samples tasks."""
-        self.fixed = fault
-
     def sample(self, robot: int = 0) -> tuple[Fault, int]:
         """Robot ``robot``'s next fault and its task index (-1 for a fixed fault).
 

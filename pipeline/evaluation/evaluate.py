@@ -42,7 +42,9 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
     ``agent=None`` and no ``controller`` only Ref-Only runs (the ref_only recipe).
     """
     if agent is None and controller is None:
-        method, seeds = BASELINE, ()
+        seeds = ()
+    if not seeds:  # Ref-Only alone
+        method = BASELINE
     per_split = ({split: dict(split_cases[split]) for split in splits} if split_cases is not None else
                  {split: {c: CASES[c] for c in cases} for split in splits})
     jobs = [(split, task, case)
@@ -82,9 +84,9 @@ def evaluate(agent, robot, *, splits: dict[str, tuple[str, ...]], env_config: En
                 per_split_hits[job[0]].append(pred == true)
     bar.close()
     records = []
-    for (split, joint, case, method), rec in runs.items():
+    for (split, joint, case, label), rec in runs.items():
         records.append({
-            "task": joint, "split": split, "case": case, "method": method, "seeds": len(rec["MELV"]),
+            "task": joint, "split": split, "case": case, "method": label, "seeds": len(rec["MELV"]),
             "MELV": float(np.mean(rec["MELV"])), "MELV_std": float(np.std(rec["MELV"])),
             "MERP": float(np.mean(rec["MERP"])), "MERP_std": float(np.std(rec["MERP"])),
             "MELV_all": rec["MELV"], "MERP_all": rec["MERP"], "falls": int(np.sum(rec["fell"])),

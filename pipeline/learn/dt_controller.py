@@ -14,7 +14,6 @@ import torch
 
 from modules.decision_transformer import DTPolicy
 from pipeline.envs.stack import find_rag
-from pipeline.learn.checkpoint import load_checkpoint
 from pipeline.world import keys
 
 DT_FORMAT = "motorstuck/decision-transformer/1"
@@ -69,13 +68,8 @@ def dt_policy(config: dict, obs_dim: int = keys.STATE_DIM, action_dim: int = 12)
                     context=config["context"], dropout=config["dropout"])
 
 
-def dt_from_checkpoint(path: str) -> tuple[DTPolicy, dict, float]:
-    """(policy with the checkpoint's weights, the run's config, its target return)."""
-    return dt_from_payload(load_checkpoint(path, expected=DT_FORMAT))
-
-
 def dt_from_payload(payload: dict) -> tuple[DTPolicy, dict, float]:
-    """``dt_from_checkpoint`` of a checkpoint already loaded."""
+    """(policy with a loaded checkpoint's weights, the run's config, its target return)."""
     policy = dt_policy(payload["config"])
     policy.load_state_dict(payload["policy"])
     return policy.eval(), payload["config"], float(payload["target_return"])

@@ -36,9 +36,8 @@ OBSERVATION_ACTOR = "observation_actor"
 ACTION = "action"
 REWARD = "reward"
 REWARD_TERMS = "reward_terms"
-"""The six unweighted terms r1..r6 of Table I."""
-REWARD_TERM_NAMES = ("base_velocity", "base_posture", "feet_velocity", "energy",
-                     "body_contact", "feet_contact")
+"""The six unweighted terms r1..r6 of Table I: base velocity, base posture, feet velocity,
+energy, body contact, feet contact."""
 
 Q_REF = "q_ref"
 """The RAG's reference joint command a' (paper convention)."""

@@ -7,7 +7,6 @@ import torch
 from tensordict import TensorDict
 
 from pipeline.learn import dt_dataset
-from pipeline.learn.checkpoint import load_checkpoint
 from pipeline.learn.mbrl.controller import MPCController
 from pipeline.learn.mbrl.learners import S_NEXT, A, Learner, S, make_learner
 from pipeline.learn.mbrl.planning import STATE_DIM
@@ -30,12 +29,8 @@ def make_controller(config: dict, learner: Learner, target_vel, *, random: bool 
                          top_k=c["top_k"], random=random, record=record, seed=seed)
 
 
-def mpc_from_checkpoint(path: str) -> tuple[Learner, dict]:
-    return mpc_from_payload(load_checkpoint(path, expected=MBRL_FORMAT))
-
-
 def mpc_from_payload(state: dict) -> tuple[Learner, dict]:
-    """``mpc_from_checkpoint`` of a checkpoint already loaded."""
+    """(learner with a loaded checkpoint's weights, the run's config)."""
     learner = learner_from_config(state["config"])
     learner.load_state_dict(state["learner"])
     return learner.eval(), state["config"]
@@ -77,9 +72,3 @@ def mpc_step(learner: Learner, config: dict):
     def plan():
         return controller.act(td)[keys.ACTION][0].numpy()
     return plan
-
-
-def mpc_step_from_checkpoint(path: str):
-    """``mpc_step`` of a trained run, and its config."""
-    learner, config = mpc_from_checkpoint(path)
-    return mpc_step(learner, config), config

@@ -9,7 +9,6 @@ from pipeline.evaluation.evaluate import evaluate
 from pipeline.learn.experiments import Experiment, experiments, get_experiment, register
 from pipeline.learn.runspec import RunSpec
 from pipeline.learn.tasks import TASK_SETS, heading, split_cases, task_splits, training_tasks
-from pipeline.world.env_config import EnvConfig
 from pipeline.world.errors import ConfigError
 from pipeline.world.faults import CASES, FAULT_KINDS, FORWARD_TRAIN, case_fault, task_kinds
 from pipeline.world.robots import make_robot
@@ -68,10 +67,9 @@ def test_the_registry_refuses_a_case_name_used_twice():
 
 
 def test_hidden_evaluation_runs_its_own_cases_not_fig3s():
-    spec = RunSpec({"experiment": "hidden"})
+    spec = RunSpec({"experiment": "hidden", "eval_seconds": 0.1, "speed": 0.5})  # a short episode
     robot = make_robot("a1")
-    # the recipes' one place for what an experiment is evaluated on; a short episode here
-    out = evaluate(None, robot, **{**spec.evaluation(), "env_config": EnvConfig(episode_seconds=0.1)})
+    out = evaluate(None, robot, **spec.evaluation())  # the recipes' one place for what is evaluated
     expected = {c for table in spec.split_cases().values() for c in table}
     assert set(out["cases"]) == expected and not expected & set(CASES)
     by_split = {}
