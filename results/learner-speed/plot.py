@@ -98,7 +98,7 @@ def whole() -> None:
         total = elapsed_s(run)
         parts = {"loop": wall_s["train"], "evaluation": wall_s.get("evaluate", 0.0),
                  "diagnostics (wait)": wall_s.get("diagnose", 0.0)}
-        parts["rest"] = total - sum(parts.values())
+        parts["rest (before: with the evaluation)"] = total - sum(parts.values())
         left = 0.0
         for j, (part, value) in enumerate(parts.items()):
             ax.barh(i, value, left=left, color=f"C{j}", label=part if i == 0 else None)
