@@ -219,13 +219,12 @@ def main(cfg: Config) -> dict:
 
     # Evaluation: every train and test task at Fig. 3's two cases, Ref-Only vs the MPC.
     learner.eval()
-    spec = RunSpec(config)
-    eval_config = spec.eval_env_config()
+    evaluation = RunSpec(config).evaluation()
+    target_vel = evaluation["env_config"].target_vel
     with timer("evaluate"):
-        results = evaluate(None, robot, **spec.evaluation(), seeds=cfg.eval_seeds, method=cfg.method,
-                           residual=cfg.residual,
-                           residual_bound=cfg.residual_bound,
-                           controller=lambda legs: make_controller(config, learner, eval_config.target_vel))
+        results = evaluate(None, robot, **evaluation, seeds=cfg.eval_seeds, method=cfg.method,
+                           residual=cfg.residual, residual_bound=cfg.residual_bound,
+                           controller=lambda legs: make_controller(config, learner, target_vel))
     results.update({"run": name, "frames": frames, "updates": updates,
                     "wall_s": {k: round(v, 1) for k, v in timer.totals.items()}})
     finish_run(results, run_dir, robot.name, name, log)

@@ -29,6 +29,7 @@ import torch
 from pipeline.evaluation.episodes import run_episodes
 from pipeline.evaluation.policy_rollout import checkpoint_episodes
 from pipeline.learn.adaptation import Adaptive
+from pipeline.learn.background import BackgroundJobs, can_ship
 from pipeline.learn.tasks import VALIDATION
 from pipeline.world.errors import RunFailure
 from pipeline.world.faults import (
@@ -322,8 +323,6 @@ class DiagnoseBeside:
     A fault kind that does not pickle (one defined in a function) runs it here at ``result()``."""
 
     def __init__(self, agent, spec, robot, fault_kind=None, **kwargs):
-        from pipeline.learn.background import BackgroundJobs, can_ship
-
         self._jobs = None
         self._here = functools.partial(diagnose, agent, spec, robot, **kwargs)
         if can_ship(fault_kind):
